@@ -1,0 +1,592 @@
+"""The study schema: the single description of a study.
+
+The command line, the REST API, the Celery worker and the dashboard's forms
+all validate studies with these pydantic models (the dashboard reads their
+JSON Schema from ``GET /api/schema/study``). Rules live here and nowhere else.
+
+Units are SI inside the solver; the only exception is ``speed_kmh``, which is
+what users type and is converted once by :attr:`RollingStudyBase.speed_m_per_s`.
+
+Sources of the defaults are given in ``docs/parameters.md``; the paper is
+Zhang, Li & Li, "Short pitch corrugation mitigation by rail constraint
+design" (``shared/reference/paper-redacted.txt``).
+
+This module must stay light: it is imported by the web backend, which never
+imports numba or the FE code.
+"""
+
+from __future__ import annotations
+
+import itertools
+import re
+from typing import Annotated, Any, Literal, Union
+
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    TypeAdapter,
+    ValidationError,
+    model_validator,
+)
+
+# --------------------------------------------------------------------------
+# Limits that protect the workers (model size and duration).
+# --------------------------------------------------------------------------
+#: Beam fidelity is only meaningful up to a few kHz on the full-scale track
+#: (cross-section deformation starts near 1.5 kHz, physics brief section 2),
+#: and every kHz adds hundreds of modes; 5 kHz keeps a study to minutes.
+TRACK_FMAX_LIMIT_HZ = 5_000.0
+#: The rig is 1/5 scale, so its interesting range is five times higher; the
+#: paper measures it to 10 kHz.
+RIG_FMAX_LIMIT_HZ = 20_000.0
+#: Number of ODS read-out positions on each model (paper Fig. 3f and Fig. 4a).
+TRACK_POSITION_COUNT = 20
+RIG_POSITION_COUNT = 10
+#: A sweep fans out one run per grid point.
+SWEEP_MAX_POINTS = 200
+
+
+class StrictModel(BaseModel):
+    """Base of every schema model: unknown keys are an error, not ignored."""
+
+    model_config = ConfigDict(extra="forbid", validate_assignment=True)
+
+
+# --------------------------------------------------------------------------
+# Models
+# --------------------------------------------------------------------------
+LongitudinalPreset = Literal["degraded", "nominal", "type-I", "type-II", "type-III"]
+
+
+class CustomLongitudinalConstraint(StrictModel):
+    """A user-defined longitudinal rail constraint, per fastening (rail seat).
+
+    The values are split equally over the spring-damper elements of the
+    fastening pattern (three columns along the rail).
+    """
+
+    stiffness_n_per_m: float = Field(
+        ge=0.0,
+        le=1.0e12,
+        description="Longitudinal stiffness per fastening, N/m (0 = free, 1e12 = practically rigid).",
+    )
+    damping_ns_per_m: float = Field(
+        0.0,
+        ge=0.0,
+        le=1.0e9,
+        description="Longitudinal viscous damping per fastening, N s/m.",
+    )
+
+
+class TrackModel(StrictModel):
+    """The ballasted track of paper section 2.1.1, in beam fidelity.
+
+    A 54E1 rail on ``span_count`` sleeper spans; each fastening is a 3 x 4
+    pattern of spring-dampers under the rail foot (paper Fig. 3c). Stiffness
+    and damping values are per fastening (rail seat) and are split over its
+    spring elements. Sleepers are rigid bodies on ballast spring-dampers.
+    """
+
+    preset: Literal["paper-track"] = Field(
+        "paper-track", description="Model preset: the full-scale ballasted track of the paper."
+    )
+    longitudinal: LongitudinalPreset | CustomLongitudinalConstraint = Field(
+        "degraded",
+        description=(
+            "Longitudinal rail constraint at every fastening: 'degraded' (central column only, "
+            "paper Fig. 3c), 'nominal' (all three columns), 'type-I' (1.5 kN/m), "
+            "'type-II' (125 MN/m, 5 kN s/m), 'type-III' (rigid over the whole seat), or a custom "
+            "stiffness/damping per fastening."
+        ),
+    )
+    span_count: int = Field(34, ge=4, le=120, description="Number of sleeper spans (paper: 34).")
+    sleeper_spacing_m: float = Field(
+        0.6, ge=0.4, le=1.0, description="Sleeper spacing, m (paper: 0.6 m)."
+    )
+    rail_overhang_m: float = Field(
+        0.07,
+        ge=0.0,
+        le=1.0,
+        description="Rail beyond the first and last sleeper at each end, m (20.54 m = 34 x 0.6 m + 2 x 0.07 m).",
+    )
+    element_length_m: float = Field(
+        0.01,
+        ge=0.002,
+        le=0.05,
+        description="Rail beam element length where the wheel runs and at the read-out positions, m (at most 10 mm for wear).",
+    )
+    coarse_element_length_m: float = Field(
+        0.05,
+        ge=0.005,
+        le=0.15,
+        description="Rail beam element length away from the solution zone, m.",
+    )
+    young_modulus_pa: float = Field(210e9, gt=1e9, le=1e12, description="Rail Young's modulus, Pa.")
+    poisson_ratio: float = Field(0.3, ge=0.0, lt=0.5, description="Rail Poisson's ratio, -.")
+    density_kg_per_m3: float = Field(7850.0, gt=100.0, le=30000.0, description="Rail density, kg/m^3.")
+    pad_vertical_stiffness_n_per_m: float = Field(
+        1.3e9, gt=0.0, le=1e12, description="Fastening (rail pad) vertical stiffness per rail seat, N/m."
+    )
+    pad_vertical_damping_ns_per_m: float = Field(
+        4.5e4, ge=0.0, le=1e9, description="Fastening vertical damping per rail seat, N s/m."
+    )
+    rigid_column_stiffness_n_per_m: float = Field(
+        1.0e8,
+        gt=0.0,
+        le=1e12,
+        description=(
+            "Equivalent longitudinal stiffness per fastening of a 'rigidly' fixed foot column in beam "
+            "fidelity (the local compliance of foot and web; paper section 3 uses 100 MN/m), N/m."
+        ),
+    )
+    sleeper_mass_kg: float = Field(
+        150.0, gt=1.0, le=2000.0, description="Sleeper mass carried by one rail (half sleeper), kg."
+    )
+    ballast_stiffness_n_per_m: float = Field(
+        1.0e8, gt=0.0, le=1e12, description="Ballast vertical stiffness under one half sleeper, N/m."
+    )
+    ballast_damping_ns_per_m: float = Field(
+        5.5e4, ge=0.0, le=1e9, description="Ballast vertical damping under one half sleeper, N s/m."
+    )
+    loss_factor: float = Field(
+        0.0,
+        ge=0.0,
+        le=0.5,
+        description="Structural loss factor of the rail (hysteretic damping in FRFs; 0 = none), -.",
+    )
+
+
+RigConstraintType = Literal[1, 2, 3, 4, 5]
+
+
+class CustomRigConstraint(StrictModel):
+    """Stiffness and damping of one rig constraint (per fastening), all directions."""
+
+    vertical_stiffness_n_per_m: float = Field(ge=0.0, le=1e12, description="Vertical stiffness, N/m.")
+    vertical_damping_ns_per_m: float = Field(0.0, ge=0.0, le=1e9, description="Vertical damping, N s/m.")
+    longitudinal_stiffness_n_per_m: float = Field(ge=0.0, le=1e12, description="Longitudinal stiffness, N/m.")
+    longitudinal_damping_ns_per_m: float = Field(0.0, ge=0.0, le=1e9, description="Longitudinal damping, N s/m.")
+    lateral_stiffness_n_per_m: float = Field(ge=0.0, le=1e12, description="Lateral stiffness, N/m.")
+    lateral_damping_ns_per_m: float = Field(0.0, ge=0.0, le=1e9, description="Lateral damping, N s/m.")
+
+
+class RigModel(StrictModel):
+    """The laboratory rig of paper section 2.3: a 1/5-scale rail on a steel I-beam."""
+
+    preset: Literal["paper-rig"] = Field("paper-rig", description="Model preset: the 1/5-scale laboratory rig.")
+    constraint: RigConstraintType = Field(
+        3,
+        description=(
+            "Rail constraint type of paper Table 1: 1 styrofoam (free rail), 2 rail pads with half-tight "
+            "clip 1, 3 rail pads with full-tight clip 1, 4 steel plates with clip 1, 5 steel plates with clip 2."
+        ),
+    )
+    custom_constraint: CustomRigConstraint | None = Field(
+        None, description="Overrides the stiffness and damping of the chosen constraint type at every fastening."
+    )
+    rail_length_m: float = Field(1.6, ge=0.4, le=5.0, description="Scaled rail length, m (paper: 1.6 m).")
+    constraint_count: int = Field(8, ge=2, le=40, description="Number of rail constraints (paper: 8).")
+    constraint_spacing_m: float = Field(0.2, ge=0.05, le=1.0, description="Constraint spacing, m (paper: 0.2 m).")
+    element_length_m: float = Field(
+        0.005, ge=0.001, le=0.05, description="Rail beam element length, m (paper solid model: 5 mm)."
+    )
+    young_modulus_pa: float = Field(210e9, gt=1e9, le=1e12, description="Young's modulus of rail and beam, Pa.")
+    poisson_ratio: float = Field(0.3, ge=0.0, lt=0.5, description="Poisson's ratio, -.")
+    density_kg_per_m3: float = Field(7850.0, gt=100.0, le=30000.0, description="Density, kg/m^3.")
+    loss_factor: float = Field(
+        0.0, ge=0.0, le=0.5, description="Structural loss factor of rail and beam (0 = none), -."
+    )
+
+
+ModelSpec = Annotated[Union[TrackModel, RigModel], Field(discriminator="preset")]
+
+
+def position_count(model: TrackModel | RigModel) -> int:
+    """Number of read-out (ODS / accelerometer) positions of a model."""
+    return TRACK_POSITION_COUNT if isinstance(model, TrackModel) else RIG_POSITION_COUNT
+
+
+def fmax_limit_hz(model: TrackModel | RigModel) -> float:
+    """Highest analysis frequency allowed on a model, Hz."""
+    return TRACK_FMAX_LIMIT_HZ if isinstance(model, TrackModel) else RIG_FMAX_LIMIT_HZ
+
+
+def _check_fmax(fmax_hz: float, model: TrackModel | RigModel) -> None:
+    limit = fmax_limit_hz(model)
+    if fmax_hz > limit:
+        raise ValueError(
+            f"fmax_hz: must be at most {limit:g} Hz for preset '{model.preset}' (got {fmax_hz:g}); "
+            "higher frequencies would need more modes than a worker may compute"
+        )
+
+
+# --------------------------------------------------------------------------
+# Studies
+# --------------------------------------------------------------------------
+class ModalStudy(StrictModel):
+    """Modal analysis: every mode up to ``fmax_hz``, labelled by family."""
+
+    kind: Literal["modal"] = Field("modal", description="Study kind.")
+    model: ModelSpec
+    fmax_hz: float = Field(2000.0, gt=0.0, le=RIG_FMAX_LIMIT_HZ, description="Highest mode frequency, Hz.")
+
+    @model_validator(mode="after")
+    def _limits(self) -> "ModalStudy":
+        _check_fmax(self.fmax_hz, self.model)
+        return self
+
+
+Direction = Literal["x", "y", "z"]
+
+
+class HammerStudy(StrictModel):
+    """A simulated impact (hammer) test: FRFs by paper Eq. 2, ODS by Eq. 3.
+
+    Axes: x longitudinal (rolling direction), y lateral, z vertical (up).
+    """
+
+    kind: Literal["hammer"] = Field("hammer", description="Study kind.")
+    model: ModelSpec
+    direction: Direction = Field("x", description="Impact direction: x longitudinal, y lateral, z vertical.")
+    excitation_position: int = Field(
+        1,
+        ge=1,
+        le=TRACK_POSITION_COUNT,
+        description="Read-out position hit by the hammer (track: 1-20, rig: 1-10).",
+    )
+    fmax_hz: float = Field(
+        2000.0, gt=0.0, le=RIG_FMAX_LIMIT_HZ, description="Highest frequency of the FRFs, Hz."
+    )
+    impact_count: int = Field(5, ge=1, le=50, description="Number of impacts averaged (paper: 5).")
+    pulse_duration_s: float = Field(
+        5.0e-5,
+        ge=1.0e-6,
+        le=1.0e-2,
+        description="Duration of the half-sine force pulse, s (a steel tip gives tens of microseconds).",
+    )
+    peak_force_n: float = Field(200.0, gt=0.0, le=1.0e5, description="Peak force of the pulse, N.")
+    sample_rate_hz: float = Field(
+        51200.0, ge=1000.0, le=409600.0, description="Sampling frequency of force and responses, Hz (paper: 51.2 kHz)."
+    )
+    record_duration_s: float = Field(
+        0.32, ge=0.01, le=4.0, description="Length of each impact record, s (sets the frequency resolution)."
+    )
+    noise_fraction: float = Field(
+        0.0,
+        ge=0.0,
+        le=1.0,
+        description="Measurement noise: white noise of this RMS, relative to each signal's RMS, added to force and responses, -.",
+    )
+    seed: int = Field(0, ge=0, le=2**31 - 1, description="Seed of the noise generator.")
+    modal_damping_ratio: float = Field(
+        0.005, ge=0.0, le=0.2, description="Modal damping ratio added to every mode (rail material damping), -."
+    )
+
+    @model_validator(mode="after")
+    def _limits(self) -> "HammerStudy":
+        _check_fmax(self.fmax_hz, self.model)
+        count = position_count(self.model)
+        if self.excitation_position > count:
+            raise ValueError(
+                f"excitation_position: must be between 1 and {count} for preset '{self.model.preset}' "
+                f"(got {self.excitation_position})"
+            )
+        nyquist = self.sample_rate_hz / 2.0
+        if self.fmax_hz > nyquist:
+            raise ValueError(
+                f"fmax_hz: must be at most half the sample rate ({nyquist:g} Hz) (got {self.fmax_hz:g})"
+            )
+        return self
+
+
+class Vehicle(StrictModel):
+    """Wheel, primary suspension and sprung masses (paper section 2.1.1; one wheel)."""
+
+    wheel_radius_m: float = Field(0.46, ge=0.2, le=0.7, description="Wheel rolling radius, m (paper: 0.46 m).")
+    wheel_mass_kg: float = Field(900.0, gt=10.0, le=5000.0, description="Unsprung mass per wheel (half wheelset), kg.")
+    wheel_rotational_inertia_kg_m2: float = Field(
+        80.0, gt=0.0, le=1000.0, description="Polar moment of inertia of the half wheelset about the axle, kg m^2."
+    )
+    bogie_mass_kg: float = Field(1550.0, ge=0.0, le=20000.0, description="Bogie mass carried by the wheel, kg.")
+    car_body_mass_kg: float = Field(8000.0, ge=0.0, le=50000.0, description="Car body mass carried by the wheel, kg.")
+    primary_stiffness_n_per_m: float = Field(
+        1.2e6, gt=0.0, le=1e9, description="Primary suspension vertical stiffness per wheel, N/m."
+    )
+    primary_damping_ns_per_m: float = Field(
+        4.0e3, ge=0.0, le=1e7, description="Primary suspension vertical damping per wheel, N s/m."
+    )
+
+
+class RollingStudyBase(StrictModel):
+    """Parameters shared by every study in which a wheel rolls over the track."""
+
+    speed_kmh: float = Field(140.0, gt=0.0, le=500.0, description="Running speed, km/h (paper: 140 km/h).")
+    traction_coefficient: float = Field(
+        0.15, ge=0.0, le=1.0, description="Traction coefficient set by the driving torque, -; below the friction coefficient."
+    )
+    friction_coefficient: float = Field(
+        0.4, gt=0.0, le=1.0, description="Wheel-rail friction coefficient, - (paper: 0.4)."
+    )
+    vehicle: Vehicle = Field(default_factory=Vehicle, description="Vehicle parameters.")
+    run_length_m: float = Field(
+        1.2, gt=0.05, le=10.0, description="Distance rolled by the wheel from position O, m."
+    )
+    wear_coefficient_m2_per_n: float = Field(
+        1.0e-9,
+        gt=0.0,
+        le=1e-3,
+        description="Wear coefficient k of paper Eq. 1: wear depth per unit frictional work per unit area, m^2/N (= m^3/J).",
+    )
+    time_step_s: float = Field(
+        2.0e-6, ge=1e-8, le=1e-4, description="Time step of the transient integration, s."
+    )
+    mode_fmax_hz: float = Field(
+        4000.0, ge=500.0, le=TRACK_FMAX_LIMIT_HZ * 2, description="Track modes kept in the modal reduction, up to this frequency, Hz."
+    )
+
+    @property
+    def speed_m_per_s(self) -> float:
+        """Running speed converted to m/s."""
+        return self.speed_kmh / 3.6
+
+    @model_validator(mode="after")
+    def _traction_below_friction(self) -> "RollingStudyBase":
+        if self.traction_coefficient >= self.friction_coefficient:
+            raise ValueError(
+                f"traction_coefficient: must be below friction_coefficient ({self.friction_coefficient:g}), "
+                f"else the wheel spins (got {self.traction_coefficient:g})"
+            )
+        return self
+
+
+class VehicleTrackStudy(RollingStudyBase):
+    """Step 1 of the methodology: a wheel rolling over the track, contact forces and wear."""
+
+    kind: Literal["vehicle_track"] = Field("vehicle_track", description="Study kind.")
+    model: TrackModel = Field(default_factory=TrackModel)
+
+
+class ConstraintComparisonStudy(RollingStudyBase):
+    """Step 4 of the methodology: the vehicle-track study under several longitudinal constraints."""
+
+    kind: Literal["constraint_comparison"] = Field("constraint_comparison", description="Study kind.")
+    model: TrackModel = Field(
+        default_factory=TrackModel,
+        description="Track model; its 'longitudinal' field is replaced by each entry of 'constraints'.",
+    )
+    constraints: list[LongitudinalPreset | CustomLongitudinalConstraint] = Field(
+        default_factory=lambda: ["type-I", "type-II", "type-III"],
+        min_length=1,
+        max_length=8,
+        description="Longitudinal constraints to compare, in the order reported.",
+    )
+
+
+SingleStudy = Annotated[
+    Union[ModalStudy, HammerStudy, VehicleTrackStudy, ConstraintComparisonStudy],
+    Field(discriminator="kind"),
+]
+_SINGLE_ADAPTER: TypeAdapter[Any] = TypeAdapter(SingleStudy)
+
+
+class SweepStudy(StrictModel):
+    """A parameter grid over a base study: one run per grid point (cartesian product).
+
+    Keys of ``grid`` are dotted paths into the base study, for example
+    ``"model.longitudinal.stiffness_n_per_m"`` or ``"speed_kmh"``.
+    """
+
+    kind: Literal["sweep"] = Field("sweep", description="Study kind.")
+    base: SingleStudy = Field(description="The study run at every grid point.")
+    grid: dict[str, list[float | int | str]] = Field(
+        min_length=1,
+        max_length=4,
+        description="Parameter path -> list of values; the runs are the cartesian product.",
+    )
+
+    @model_validator(mode="after")
+    def _grid_points_valid(self) -> "SweepStudy":
+        for path, values in self.grid.items():
+            if not values:
+                raise ValueError(f"grid.{path}: needs at least one value")
+        count = 1
+        for values in self.grid.values():
+            count *= len(values)
+        if count > SWEEP_MAX_POINTS:
+            raise ValueError(f"grid: at most {SWEEP_MAX_POINTS} points allowed (got {count})")
+        for point in self.points():
+            pass  # points() validates each one and raises naming the field
+        return self
+
+    def points(self) -> list[tuple[dict[str, Any], Any]]:
+        """Every grid point as ``(assignment, validated study)``.
+
+        Raises ``ValueError`` naming the grid path when a point is invalid.
+        """
+        base = self.base.model_dump(mode="json")
+        keys = list(self.grid)
+        out = []
+        for combo in itertools.product(*(self.grid[k] for k in keys)):
+            assignment = dict(zip(keys, combo))
+            spec = _deep_copy(base)
+            for path, value in assignment.items():
+                _assign(spec, path, value)
+            try:
+                study = _SINGLE_ADAPTER.validate_python(spec)
+            except ValidationError as exc:
+                first = format_validation_error(exc)[0]
+                raise ValueError(
+                    f"grid: the point {assignment} is not a valid study: {first['field']}: {first['message']}"
+                ) from None
+            out.append((assignment, study))
+        return out
+
+
+def _deep_copy(value: Any) -> Any:
+    if isinstance(value, dict):
+        return {k: _deep_copy(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_deep_copy(v) for v in value]
+    return value
+
+
+def _assign(spec: dict[str, Any], path: str, value: Any) -> None:
+    parts = path.split(".")
+    node: Any = spec
+    for i, part in enumerate(parts[:-1]):
+        child = node.get(part) if isinstance(node, dict) else None
+        if not isinstance(child, dict):
+            # e.g. "model.longitudinal.stiffness_n_per_m" on a preset name: a
+            # custom constraint object is created in its place.
+            child = {}
+            node[part] = child
+        node = child
+    if not isinstance(node, dict):
+        raise ValueError(f"grid.{path}: not a parameter of the base study")
+    node[parts[-1]] = value
+
+
+Study = Annotated[
+    Union[ModalStudy, HammerStudy, VehicleTrackStudy, ConstraintComparisonStudy, SweepStudy],
+    Field(discriminator="kind"),
+]
+STUDY_ADAPTER: TypeAdapter[Any] = TypeAdapter(Study)
+STUDY_KINDS = ("modal", "hammer", "vehicle_track", "constraint_comparison", "sweep")
+
+
+def parse_study(data: Any) -> ModalStudy | HammerStudy | VehicleTrackStudy | ConstraintComparisonStudy | SweepStudy:
+    """Validate a study from JSON-like data; raises ``pydantic.ValidationError``."""
+    return STUDY_ADAPTER.validate_python(data)
+
+
+def study_json_schema() -> dict[str, Any]:
+    """The JSON Schema of a study (what ``railcorr schema`` prints)."""
+    return STUDY_ADAPTER.json_schema()
+
+
+def canonical_study_json(study: Any) -> str:
+    """Canonical JSON of a validated study: defaults filled, keys sorted.
+
+    Two inputs that mean the same study give the same string; the archive's
+    cache key is this string plus the solver version.
+    """
+    import json
+
+    return json.dumps(study.model_dump(mode="json"), sort_keys=True, separators=(",", ":"))
+
+
+def _tag_classes() -> dict[str, type[BaseModel]]:
+    return {
+        "modal": ModalStudy,
+        "hammer": HammerStudy,
+        "vehicle_track": VehicleTrackStudy,
+        "constraint_comparison": ConstraintComparisonStudy,
+        "sweep": SweepStudy,
+        "paper-track": TrackModel,
+        "paper-rig": RigModel,
+    }
+
+
+def _bounds_of(loc: tuple[Any, ...]) -> dict[str, float]:
+    """The numeric bounds declared on the field at ``loc`` (empty if none found)."""
+    import typing
+
+    tags = _tag_classes()
+    current: type[BaseModel] | None = None
+    info = None
+    for part in loc:
+        part = str(part)
+        if part in tags:
+            current, info = tags[part], None
+            continue
+        if current is None or part not in current.model_fields:
+            continue
+        info = current.model_fields[part]
+        current = None
+        candidates = [info.annotation, *typing.get_args(info.annotation)]
+        for cand in candidates:
+            if isinstance(cand, type) and issubclass(cand, BaseModel):
+                current = cand
+    bounds: dict[str, float] = {}
+    if info is not None:
+        for meta in info.metadata:
+            for key in ("ge", "gt", "le", "lt"):
+                if getattr(meta, key, None) is not None:
+                    bounds[key] = getattr(meta, key)
+    return bounds
+
+
+def _describe_bounds(bounds: dict[str, float]) -> str:
+    low = next(((k, bounds[k]) for k in ("ge", "gt") if k in bounds), None)
+    high = next(((k, bounds[k]) for k in ("le", "lt") if k in bounds), None)
+    parts = []
+    if low:
+        parts.append(f"{'>=' if low[0] == 'ge' else '>'} {low[1]:g}")
+    if high:
+        parts.append(f"{'<=' if high[0] == 'le' else '<'} {high[1]:g}")
+    return " and ".join(parts)
+
+
+def format_validation_error(exc: ValidationError) -> list[dict[str, str]]:
+    """Errors as ``[{"field": "model.constraint", "message": "..."}]`` for users.
+
+    The discriminator tags and union-branch names that pydantic puts in the
+    location (``hammer``, ``paper-rig``, ``literal[...]``) are dropped so that
+    the field path reads as the user wrote it, and the allowed range of a
+    numeric field is appended to its message.
+    """
+    tags = set(_tag_classes())
+    errors = exc.errors()
+    # A value that fails both branches of "preset name | custom object" yields
+    # one error per branch; keep the informative one.
+    keyed = [tuple(str(p) for p in e["loc"] if not str(p).startswith("literal[")) for e in errors]
+    out: list[dict[str, str]] = []
+    seen: set[tuple[str, str]] = set()
+    for err, loc in zip(errors, keyed):
+        branch_of_union = any(other != loc and other[: len(loc)] == loc for other in keyed) or any(
+            other != loc and loc[: len(other)] == other for other in keyed
+        )
+        if branch_of_union:
+            is_name = isinstance(err.get("input"), str)
+            if (err["type"] == "literal_error") != is_name:
+                continue
+        parts = [p for p in loc if p not in tags and not p[:1].isupper()]
+        field = ".".join(parts)
+        message = err["msg"]
+        if message.startswith("Value error, "):
+            message = message[len("Value error, ") :]
+        # Our own validators name the field first ("fmax_hz: must be ...").
+        head, sep, rest = message.partition(": ")
+        if sep and re.fullmatch(r"[A-Za-z_][\w.]*", head):
+            field = ".".join(p for p in (field, head) if p)
+            message = rest
+        if err["type"] in {"greater_than", "greater_than_equal", "less_than", "less_than_equal"}:
+            allowed = _describe_bounds(_bounds_of(err["loc"]))
+            if allowed:
+                message = f"{message} (allowed: {allowed})"
+        key = (field or "(study)", message)
+        if key not in seen:
+            seen.add(key)
+            out.append({"field": key[0], "message": key[1]})
+    return out
