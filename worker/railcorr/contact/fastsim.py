@@ -1,0 +1,185 @@
+"""Kalker's FASTSIM (simplified theory of rolling contact).
+
+J. J. Kalker, "A fast algorithm for the simplified theory of rolling
+contact", *Vehicle System Dynamics* 11 (1982) 1-13. The patch is an ellipse
+of semi-axes a (x, rolling direction) and b (y). Material enters at the
+leading edge ``x = +a(y)`` and leaves at ``x = -a(y)``. In the simplified
+theory the elastic displacement difference is ``L p`` with one flexibility
+
+    L = (|xi| L1 + |eta| L2 + c |phi| L3) / sqrt(xi^2 + eta^2 + c^2 phi^2),
+    L1 = 8 a / (3 G C11),  L2 = 8 a / (3 G C22),  L3 = pi a sqrt(a/b) / (4 G C23),
+    c = sqrt(a b),
+
+so the traction grows along each strip as ``dp/ds = -w / L`` (s = distance
+travelled from the leading edge, w = rigid slip ``(xi - phi y, eta + phi x)``)
+until it reaches the traction bound ``mu p_z``; there the particle slips.
+Kalker's choice of a *parabolic* normal pressure, ``p_z = 2N/(pi a b) (1 -
+x^2/a^2 - y^2/b^2)``, is used (it is the one consistent with the simplified
+theory); on the grid it is rescaled so that it sums exactly to N.
+
+Sign conventions
+----------------
+* creepages: ``xi = (v_wheel - v_rail)/V`` at the contact point along x, the
+  same along y for ``eta``; spin ``phi`` about +z, 1/m.
+* ``px, py`` (Pa) are the tangential tractions **acting on the wheel**; they
+  oppose the wheel's slip, so in the linear range ``Fx = -G a b C11 xi``.
+* ``sx, sy`` (m/s) are the local slip velocities of the wheel surface
+  relative to the rail surface; ``-(px sx + py sy) >= 0`` is the frictional
+  power per unit area (W/m^2), the integrand of paper Eq. 1.
+
+The kernel is numba-compiled (``cache=True``) so that the transient solver can
+call it at every time step without Python overhead.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numba
+import numpy as np
+
+from .kalker import kalker_coefficients
+
+
+@numba.njit(cache=True)
+def fastsim_kernel(a_m, b_m, normal_n, mu, xi, eta, phi_per_m, speed_m_per_s, g_pa, c11, c22, c23,
+                   px, py, pz, sx, sy, cell_x, cell_y, cell_area):
+    """FASTSIM on an ``(ny, nx)`` grid given by the shapes of the output arrays.
+
+    Writes per cell (strip j across y, cell i from the leading edge):
+    tractions ``px, py, pz`` (Pa), slip velocities ``sx, sy`` (m/s), the cell
+    centre ``cell_x, cell_y`` (m, patch frame) and the strip's cell area
+    ``cell_area[j]`` (m^2). Returns ``(Fx, Fy, frictional_power_w)`` with the
+    forces on the wheel (N) and the integrated frictional power (W).
+    """
+    ny, nx = px.shape
+    if normal_n <= 0.0 or a_m <= 0.0 or b_m <= 0.0:
+        for j in range(ny):
+            cell_area[j] = 0.0
+            for i in range(nx):
+                px[j, i] = 0.0
+                py[j, i] = 0.0
+                pz[j, i] = 0.0
+                sx[j, i] = 0.0
+                sy[j, i] = 0.0
+                cell_x[j, i] = 0.0
+                cell_y[j, i] = 0.0
+        return 0.0, 0.0, 0.0
+    c = math.sqrt(a_m * b_m)
+    l1 = 8.0 * a_m / (3.0 * g_pa * c11)
+    l2 = 8.0 * a_m / (3.0 * g_pa * c22)
+    l3 = math.pi * a_m * math.sqrt(a_m / b_m) / (4.0 * g_pa * c23)
+    norm = math.sqrt(xi * xi + eta * eta + (c * phi_per_m) ** 2)
+    if norm > 0.0:
+        flex = (abs(xi) * l1 + abs(eta) * l2 + c * abs(phi_per_m) * l3) / norm
+    else:
+        flex = l1
+    dy = 2.0 * b_m / ny
+    # Parabolic pressure at the cell centres, then normalised to sum to N.
+    total = 0.0
+    for j in range(ny):
+        y = -b_m + (j + 0.5) * dy
+        half = a_m * math.sqrt(max(1.0 - (y / b_m) ** 2, 0.0))
+        dx = 2.0 * half / nx
+        cell_area[j] = dx * dy
+        for i in range(nx):
+            x = half - (i + 0.5) * dx
+            cell_x[j, i] = x
+            cell_y[j, i] = y
+            val = 1.0 - (x / a_m) ** 2 - (y / b_m) ** 2
+            pz[j, i] = val if val > 0.0 else 0.0
+            total += pz[j, i] * cell_area[j]
+    scale = normal_n / total if total > 0.0 else 0.0
+    fx = 0.0
+    fy = 0.0
+    power = 0.0
+    for j in range(ny):
+        dx = cell_area[j] / dy
+        y = cell_y[j, 0]
+        px_prev = 0.0
+        py_prev = 0.0
+        for i in range(nx):
+            pz[j, i] *= scale
+            x = cell_x[j, i]
+            # Centres: the first one is half a cell behind the leading edge.
+            step = 0.5 * dx if i == 0 else dx
+            wx = xi - phi_per_m * y
+            wy = eta + phi_per_m * x
+            tx = px_prev - wx * step / flex
+            ty = py_prev - wy * step / flex
+            mag = math.sqrt(tx * tx + ty * ty)
+            bound = mu * pz[j, i]
+            if mag > bound:
+                f = bound / mag
+                nxv = tx * f
+                nyv = ty * f
+                # s / V = w + L dp/ds = (L / step) (p_new - p_trial)
+                sx[j, i] = speed_m_per_s * flex / step * (nxv - tx)
+                sy[j, i] = speed_m_per_s * flex / step * (nyv - ty)
+            else:
+                nxv = tx
+                nyv = ty
+                sx[j, i] = 0.0
+                sy[j, i] = 0.0
+            px[j, i] = nxv
+            py[j, i] = nyv
+            px_prev = nxv
+            py_prev = nyv
+            fx += nxv * cell_area[j]
+            fy += nyv * cell_area[j]
+            power -= (nxv * sx[j, i] + nyv * sy[j, i]) * cell_area[j]
+    return fx, fy, power
+
+
+@dataclass
+class FastsimResult:
+    """FASTSIM output (forces on the wheel; per-cell fields on an (ny, nx) grid)."""
+
+    fx_n: float
+    fy_n: float
+    frictional_power_w: float
+    px_pa: np.ndarray
+    py_pa: np.ndarray
+    pz_pa: np.ndarray
+    sx_m_per_s: np.ndarray
+    sy_m_per_s: np.ndarray
+    x_m: np.ndarray
+    y_m: np.ndarray
+    cell_area_m2: np.ndarray
+
+    @property
+    def slip_zone(self) -> np.ndarray:
+        """Boolean mask of the cells that slip."""
+        return (self.sx_m_per_s != 0.0) | (self.sy_m_per_s != 0.0)
+
+
+def fastsim(
+    a_m: float,
+    b_m: float,
+    normal_force_n: float,
+    xi: float,
+    eta: float = 0.0,
+    spin_per_m: float = 0.0,
+    friction_coefficient: float = 0.4,
+    shear_modulus_pa: float = 210e9 / (2 * 1.3),
+    poisson_ratio: float = 0.3,
+    speed_m_per_s: float = 1.0,
+    nx: int = 40,
+    ny: int = 40,
+) -> FastsimResult:
+    """FASTSIM for one contact (see the module docstring for the conventions).
+
+    ``a_m``, ``b_m``: semi-axes along x and y, m; ``normal_force_n``: N;
+    ``xi``, ``eta``: longitudinal and lateral creepage, -; ``spin_per_m``: 1/m;
+    ``speed_m_per_s`` only scales the slip velocities.
+    """
+    c11, c22, c23 = kalker_coefficients(a_m / b_m, poisson_ratio)
+    shape = (ny, nx)
+    px, py, pz, sx, sy, cx, cy = (np.zeros(shape) for _ in range(7))
+    area = np.zeros(ny)
+    fx, fy, power = fastsim_kernel(
+        a_m, b_m, normal_force_n, friction_coefficient, xi, eta, spin_per_m, speed_m_per_s,
+        shear_modulus_pa, c11, c22, c23, px, py, pz, sx, sy, cx, cy, area,
+    )
+    return FastsimResult(fx, fy, power, px, py, pz, sx, sy, cx, cy, area)
