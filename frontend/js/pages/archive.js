@@ -1,0 +1,121 @@
+// The archive: search the team's runs, edit tags and notes, pick runs to
+// compare.
+import { api } from "../api.js";
+import { h, fmtTime, KIND_LABELS, shortId, fmtDuration } from "../util.js";
+import { statusBadge, annotationEditor } from "../runview.js";
+
+const PAGE = 50;
+
+export async function render(view, ctx) {
+  const q = ctx.query;
+  const studies = await api("/studies").catch(() => []);
+  const field = (id, label, control, help) => h("div.field", {}, h("label", { for: id }, label), control, help ? h("div.help", {}, help) : null);
+  const kind = h("select#f-kind", {}, h("option", { value: "" }, "any"), ...Object.entries(KIND_LABELS).filter(([k]) => k !== "sweep").map(([k, v]) => h("option", { value: k }, v)));
+  const status = h("select#f-status", {}, h("option", { value: "" }, "any"), ...["queued", "running", "succeeded", "failed", "cancelled"].map((s) => h("option", { value: s }, s)));
+  const tag = h("input#f-tag", { type: "text" });
+  const study = h("select#f-study", {}, h("option", { value: "" }, "any"), ...studies.map((s) => h("option", { value: s.id }, s.name)));
+  const after = h("input#f-after", { type: "date" });
+  const before = h("input#f-before", { type: "date" });
+  const param = h("input#f-param", { type: "text", placeholder: "model.longitudinal=type-II" });
+  const text = h("input#f-q", { type: "text" });
+  for (const [el, key] of [[kind, "kind"], [status, "status"], [tag, "tag"], [study, "study_id"], [after, "created_after"], [before, "created_before"], [param, "param"], [text, "q"]]) {
+    if (q.get(key)) el.value = q.get(key);
+  }
+  const filters = h(
+    "form.card.filters",
+    { role: "search" },
+    h("div.filter-grid", {},
+      field("f-kind", "Kind", kind),
+      field("f-status", "State", status),
+      field("f-tag", "Tag", tag),
+      field("f-study", "Study", study),
+      field("f-after", "Created from", after),
+      field("f-before", "Created until", before),
+      field("f-param", "Parameter", param, "PATH=VALUE, e.g. speed_kmh=140"),
+      field("f-q", "Text in notes or tags", text)),
+    h("div.actions", {}, h("button", { type: "submit" }, "Search"), h("button.secondary", { type: "reset" }, "Clear")),
+  );
+  const tbody = h("tbody");
+  const count = h("span.count", { role: "status" });
+  const compareBtn = h("button#compare", { type: "button", disabled: true }, "Compare selected");
+  const more = h("button.secondary", { type: "button", hidden: true }, "Show more");
+  const selected = new Set();
+  let offset = 0;
+  view.append(
+    h("div.page-head", {}, h("h1", {}, "Archive")),
+    filters,
+    h("div.toolbar", {}, count, compareBtn, h("span.help", {}, "Tick two or more runs to overlay their results.")),
+    h("div.table-scroll", {}, h("table.data.archive", {},
+      h("thead", {}, h("tr", {}, ...["", "Run", "Kind", "State", "Created", "Elapsed", "Parameters", "Tags and notes"].map((t, i) => h("th", { scope: "col" }, i === 0 ? h("span.sr-only", {}, "Select") : t)))),
+      tbody)),
+    more,
+  );
+  const updateCompare = () => {
+    compareBtn.disabled = selected.size < 2;
+    compareBtn.textContent = selected.size ? `Compare selected (${selected.size})` : "Compare selected";
+  };
+  compareBtn.addEventListener("click", () => ctx.go(`/compare?ids=${[...selected].join(",")}`));
+
+  function query() {
+    const out = { limit: PAGE, offset };
+    const set = (k, v) => v && (out[k] = v);
+    set("kind", kind.value);
+    set("status", status.value);
+    set("tag", tag.value.trim());
+    set("study_id", study.value);
+    // Whole days in the user's sense: "until" includes that day.
+    if (after.value) out.created_after = new Date(`${after.value}T00:00:00`).toISOString();
+    if (before.value) out.created_before = new Date(`${before.value}T23:59:59.999`).toISOString();
+    set("param", param.value.trim());
+    set("q", text.value.trim());
+    return out;
+  }
+  function keyParams(run) {
+    const s = run.spec || {};
+    const m = s.model || {};
+    const parts = [];
+    if (m.preset) parts.push(m.preset);
+    if (m.longitudinal !== undefined) parts.push(`longitudinal ${typeof m.longitudinal === "object" ? `${m.longitudinal.stiffness_n_per_m} N/m` : m.longitudinal}`);
+    if (m.constraint !== undefined) parts.push(`constraint ${m.constraint}`);
+    if (s.direction) parts.push(`dir ${s.direction}`);
+    if (s.fmax_hz) parts.push(`${s.fmax_hz} Hz`);
+    if (s.speed_kmh) parts.push(`${s.speed_kmh} km/h`);
+    return parts.join(", ");
+  }
+  async function load(append = false) {
+    if (!append) {
+      offset = 0;
+      tbody.replaceChildren();
+    }
+    const answer = await api("/runs", { query: query() });
+    for (const run of answer.items) {
+      const box = h("input", { type: "checkbox", "aria-label": `Select run ${shortId(run.id)}`, checked: selected.has(run.id), dataset: { runId: run.id } });
+      box.addEventListener("change", () => {
+        if (box.checked) selected.add(run.id);
+        else selected.delete(run.id);
+        updateCompare();
+      });
+      tbody.append(h("tr", { dataset: { runId: run.id } },
+        h("td", {}, box),
+        h("td", {}, h("a", { href: `#/runs/${run.id}` }, shortId(run.id)), run.cached ? h("span.tag.cached", {}, "cached") : null),
+        h("td", {}, KIND_LABELS[run.kind] || run.kind),
+        h("td", {}, statusBadge(run)),
+        h("td", {}, fmtTime(run.created_at)),
+        h("td.num", {}, fmtDuration(run.elapsed_s)),
+        h("td.small", {}, keyParams(run)),
+        h("td", {}, annotationEditor(run, () => {}, { compact: true }))));
+    }
+    offset += answer.items.length;
+    count.textContent = `${answer.total} run${answer.total === 1 ? "" : "s"} found`;
+    more.hidden = offset >= answer.total;
+    if (!answer.total) tbody.append(h("tr", {}, h("td", { colspan: 8 }, "No run matches these filters.")));
+  }
+  more.addEventListener("click", () => load(true));
+  filters.addEventListener("submit", (e) => {
+    e.preventDefault();
+    load().catch((err) => (count.textContent = `Search failed: ${typeof err.detail === "string" ? err.detail : err.message}`));
+  });
+  filters.addEventListener("reset", () => setTimeout(() => load(), 0));
+  updateCompare();
+  await load();
+}

@@ -1,0 +1,78 @@
+// The queue: recent runs with state, progress, phase and elapsed time, kept
+// live by the team's event stream (GET /api/events).
+import { api, subscribe } from "../api.js";
+import { h, fmtTime, KIND_LABELS, shortId, FINAL_STATES } from "../util.js";
+import { statusBadge, progressBar, elapsedText, runActions } from "../runview.js";
+
+export async function render(view) {
+  const tbody = h("tbody");
+  const live = h("span.live", { role: "status" }, "connecting…");
+  const statusFilter = h("select#queue-filter", {}, h("option", { value: "" }, "all recent"), h("option", { value: "active" }, "queued and running"));
+  const errorBox = h("div.form-error", { role: "alert", hidden: true });
+  view.append(
+    h("div.page-head", {}, h("h1", {}, "Queue"), h("div.controls", {}, h("label", { for: "queue-filter" }, "Show"), statusFilter, live), h("a.button", { href: "#/new" }, "New study")),
+    errorBox,
+    h("div.table-scroll", {}, h("table.data.queue", {},
+      h("thead", {}, h("tr", {}, ...["Run", "Kind", "State", "Progress", "Elapsed", "Created", ""].map((t) => h("th", { scope: "col" }, t)))),
+      tbody)),
+  );
+  const runs = new Map();
+  const rows = new Map();
+  const rowFor = (run) => {
+    const tr = h("tr", { dataset: { runId: run.id, status: run.status } },
+      h("td", {}, h("a", { href: `#/runs/${run.id}` }, shortId(run.id)), run.tags?.length ? h("span.tags", {}, run.tags.map((t) => h("span.tag", {}, t))) : null, run.cached ? h("span.tag.cached", {}, "from archive") : null),
+      h("td", {}, KIND_LABELS[run.kind] || run.kind),
+      h("td", {}, statusBadge(run), run.error ? h("div.error.small", { title: run.error }, run.error.slice(0, 120)) : null),
+      h("td", {}, progressBar(run)),
+      h("td.num.elapsed", {}, elapsedText(run)),
+      h("td", {}, fmtTime(run.created_at)),
+      h("td", {}, runActions(run, upsert, (err) => showError(err))),
+    );
+    return tr;
+  };
+  function showError(err) {
+    errorBox.textContent = err.message;
+    errorBox.hidden = false;
+  }
+  function visible(run) {
+    return statusFilter.value !== "active" || !FINAL_STATES.has(run.status);
+  }
+  function upsert(run) {
+    runs.set(run.id, run);
+    const old = rows.get(run.id);
+    if (!visible(run)) {
+      if (old) old.remove();
+      rows.delete(run.id);
+      return;
+    }
+    const tr = rowFor(run);
+    if (old) old.replaceWith(tr);
+    else tbody.prepend(tr);
+    rows.set(run.id, tr);
+  }
+  async function load() {
+    const query = { limit: 100 };
+    const answer = await api("/runs", { query });
+    tbody.replaceChildren();
+    rows.clear();
+    for (const run of [...answer.items].reverse()) upsert(run);
+    if (!answer.items.length) tbody.append(h("tr.empty", {}, h("td", { colspan: 7 }, "No runs yet. ", h("a", { href: "#/new" }, "Submit a study."))));
+  }
+  statusFilter.addEventListener("change", load);
+  await load();
+  const close = subscribe("/events", (run) => {
+    tbody.querySelector("tr.empty")?.remove();
+    upsert(run);
+  }, (state) => (live.textContent = state === "open" ? "● live" : state));
+  // Elapsed time of running runs ticks without waiting for an event.
+  const timer = setInterval(() => {
+    for (const [id, tr] of rows) {
+      const run = runs.get(id);
+      if (run && run.status === "running") tr.querySelector(".elapsed").textContent = elapsedText(run);
+    }
+  }, 1000);
+  return () => {
+    close();
+    clearInterval(timer);
+  };
+}

@@ -1,0 +1,120 @@
+// One run: its spec, timings, solver version, live progress, and the result
+// views chosen by the kind of each result item, with every export format.
+import { api, subscribe, tokenUrl } from "../api.js";
+import { h, fmtTime, fmtDuration, KIND_LABELS, shortId, FINAL_STATES } from "../util.js";
+import { statusBadge, progressBar, elapsedText, runActions, annotationEditor } from "../runview.js";
+import { renderItem } from "../plots.js";
+
+const TYPE_TITLES = { frf: "Frequency response functions", ods: "Operational deflection shapes", modes: "Modes", signals: "Signals along the rail", spectrum: "Spectrum", table: "Table" };
+// The order in which result types are shown (most telling first).
+const TYPE_ORDER = ["table", "spectrum", "signals", "frf", "ods", "modes"];
+
+export async function render(view, ctx) {
+  const id = ctx.params[0];
+  let run = await api(`/runs/${encodeURIComponent(id)}`);
+  const head = h("div.run-head");
+  const meta = h("div.run-meta");
+  const results = h("section.results", { "aria-label": "Results" });
+  const specPre = h("pre.spec");
+  view.append(
+    head,
+    h("div.run-columns", {},
+      h("section.card", { "aria-label": "Run details" }, meta),
+      h("section.card", { "aria-label": "Tags and notes" }, h("h2", {}, "Tags and notes"), annotationEditor(run, (r) => update(r))),
+    ),
+    h("details.card", {}, h("summary", {}, "Input (the full study, defaults filled)"), specPre),
+    results,
+  );
+  let shownResultsFor = null;
+  let timer = null;
+
+  function update(next) {
+    run = next;
+    head.replaceChildren(
+      h("div", {}, h("h1", {}, `${KIND_LABELS[run.kind] || run.kind} `, h("span.muted", {}, shortId(run.id))), h("div.muted.small", {}, run.id)),
+      h("div.head-state", {}, statusBadge(run), progressBar(run), runActions(run, update, (err) => alert(err.message)),
+        h("a.button.secondary.small", { href: `#/new?from=${run.id}` }, "Edit as new")),
+    );
+    const rows = [
+      ["State", run.status + (run.cached ? " (served from the archive)" : "")],
+      ["Phase", run.phase || ""],
+      ["Created", fmtTime(run.created_at)],
+      ["Started", fmtTime(run.started_at)],
+      ["Finished", fmtTime(run.finished_at)],
+      ["Elapsed", elapsedText(run)],
+      ["Solver version", run.solver_version || ""],
+      ["Attempts", run.attempts ?? ""],
+    ];
+    if (run.sweep_id) rows.push(["Sweep", h("a", { href: `#/sweeps/${run.sweep_id}` }, shortId(run.sweep_id))]);
+    meta.replaceChildren(h("h2", {}, "Run"), h("dl.kv", {}, ...rows.flatMap(([k, v]) => [h("dt", {}, k), h("dd", { dataset: { key: k.toLowerCase().replace(/ /g, "-") } }, v)])),
+      run.error ? h("div.form-error", { role: "alert" }, `Error: ${run.error}`) : null);
+    specPre.textContent = JSON.stringify(run.spec, null, 2);
+    if (run.status === "succeeded" && shownResultsFor !== run.attempts) {
+      shownResultsFor = run.attempts;
+      loadResults();
+    } else if (run.status !== "succeeded") {
+      shownResultsFor = null;
+      results.replaceChildren(h("p.muted", {}, FINAL_STATES.has(run.status) ? `No results: the run ${run.status}.` : "Results appear here when the run has finished."));
+    }
+  }
+
+  async function loadResults() {
+    results.replaceChildren(h("h2", {}, "Results"), h("p.muted.loading", {}, "Loading results…"));
+    const list = await api(`/runs/${run.id}/results`);
+    const sorted = [...list].sort((a, b) => (a.name === "summary") - (b.name === "summary") || TYPE_ORDER.indexOf(a.type) - TYPE_ORDER.indexOf(b.type));
+    results.querySelector(".loading")?.remove();
+    const downloads = h("div.table-scroll", {}, h("table.data.downloads", {}, h("caption", {}, "Downloads"),
+      h("thead", {}, h("tr", {}, h("th", { scope: "col" }, "Result"), h("th", { scope: "col" }, "Type"), h("th", { scope: "col" }, "Formats"))),
+      h("tbody", {}, ...sorted.map((r) => h("tr", {}, h("td", {}, r.name), h("td", {}, r.type), h("td.formats", { dataset: { item: r.name } }, ...downloadLinks(run, r, null)))))));
+    for (const entry of sorted) {
+      const card = h("section.card.result", { dataset: { item: entry.name, type: entry.type } }, h("h2", {}, entry.name === "summary" ? "Summary" : `${TYPE_TITLES[entry.type] || entry.type}: ${entry.name.replace(/_/g, " ")}`));
+      results.append(card);
+      try {
+        const item = await api(`/runs/${run.id}/results/${encodeURIComponent(entry.name)}`, { query: { format: "json" } });
+        renderItem(card, item, { run });
+        // npy is one array per file: one link per array.
+        const cell = downloads.querySelector(`td.formats[data-item="${CSS.escape(entry.name)}"]`);
+        if (cell && entry.formats.includes("npy")) cell.replaceChildren(...downloadLinks(run, entry, Object.keys(item.arrays || {})));
+      } catch (err) {
+        card.append(h("p.error", {}, `Could not load: ${err.message}`));
+      }
+    }
+    results.append(h("section.card", {}, downloads));
+  }
+
+  update(run);
+  const close = FINAL_STATES.has(run.status) ? () => {} : subscribe(`/runs/${run.id}/events`, (r) => r.id === run.id && update(r));
+  // The run stream ends at a final state; a retry starts a new attempt, so the
+  // team stream picks that up.
+  const closeTeam = subscribe("/events", (r) => r.id === run.id && (r.status !== run.status || r.progress !== run.progress || r.attempts !== run.attempts) && update(r));
+  timer = setInterval(() => {
+    if (run.status === "running") {
+      const dd = meta.querySelector('dd[data-key="elapsed"]');
+      if (dd) dd.textContent = elapsedText(run);
+    }
+  }, 1000);
+  return () => {
+    close();
+    closeTeam();
+    clearInterval(timer);
+  };
+}
+
+/** Links to every export format of an item (npy: one per array when known). */
+export function downloadLinks(run, entry, arrays) {
+  const links = [];
+  for (const format of entry.formats) {
+    if (format === "npy") {
+      if (arrays && arrays.length) {
+        for (const a of arrays)
+          links.push(h("a.download", { href: tokenUrl(`/runs/${run.id}/results/${encodeURIComponent(entry.name)}`, { format, array: a }), download: `${entry.name}-${a}.npy` }, `NPY ${a}`));
+      } else {
+        links.push(h("a.download", { href: tokenUrl(`/runs/${run.id}/results/${encodeURIComponent(entry.name)}`, { format }), download: `${entry.name}.npy` }, "NPY"));
+      }
+      continue;
+    }
+    const ext = format === "uff" ? "uff" : format;
+    links.push(h("a.download", { href: tokenUrl(`/runs/${run.id}/results/${encodeURIComponent(entry.name)}`, { format }), download: `${entry.name}.${ext}`, dataset: { format } }, format.toUpperCase()));
+  }
+  return links;
+}

@@ -1,0 +1,452 @@
+// Result views, chosen by the item TYPE (worker/railcorr/results.py), so that
+// a new item of a known type is drawn without changes here.
+//
+// Every plot gets axis titles with units and a legend. Plots are Plotly divs
+// with the class "plot" and data-item / data-kind attributes (the end-to-end
+// tests read their .data).
+
+import { h, fmt, nameUnit, withUnit, isComplex, newId } from "./util.js";
+
+const PLOT_CONFIG = { responsive: true, displaylogo: false, modeBarButtonsToRemove: ["lasso2d", "select2d"] };
+
+export function baseLayout(extra = {}) {
+  return {
+    margin: { l: 70, r: 20, t: 40, b: 55 },
+    legend: { orientation: "h", x: 0, y: 1.02, yanchor: "bottom" },
+    showlegend: true,
+    hovermode: "closest",
+    font: { family: "system-ui, sans-serif", size: 12 },
+    paper_bgcolor: "rgba(0,0,0,0)",
+    plot_bgcolor: "#fff",
+    ...extra,
+  };
+}
+
+export function plotDiv(kind, itemName, label) {
+  return h("div.plot", { dataset: { kind, item: itemName || "" }, role: "img", "aria-label": label });
+}
+
+export function draw(div, traces, layout) {
+  return window.Plotly.react(div, traces, baseLayout(layout), PLOT_CONFIG);
+}
+
+const SEQ = ["#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b", "#e377c2", "#17becf", "#7f7f7f", "#bcbd22"];
+export const color = (i) => SEQ[i % SEQ.length];
+
+// ---------------------------------------------------------------- helpers
+function complexRow(value, row) {
+  if (isComplex(value)) {
+    const re = Array.isArray(value.re[0]) ? value.re[row] : value.re;
+    const im = Array.isArray(value.im[0]) ? value.im[row] : value.im;
+    return { re, im };
+  }
+  const re = Array.isArray(value[0]) ? value[row] : value;
+  return { re, im: re.map(() => 0) };
+}
+
+/** |H| in dB re 1 m/N, phase in degrees. */
+export function frfCurves(item, row) {
+  const f = item.arrays.frequency_hz;
+  const key = Object.keys(item.arrays).find((k) => k.startsWith("receptance")) || Object.keys(item.arrays).find((k) => k !== "frequency_hz" && k !== "coherence");
+  const { re, im } = complexRow(item.arrays[key], row);
+  const keep = f.map((v) => v > 0); // a log axis cannot show 0 Hz
+  const x = f.filter((_, i) => keep[i]);
+  const mag = [];
+  const phase = [];
+  for (let i = 0; i < f.length; i++) {
+    if (!keep[i]) continue;
+    const a = Math.hypot(re[i], im[i]);
+    mag.push(a > 0 ? 20 * Math.log10(a) : null);
+    phase.push((Math.atan2(im[i], re[i]) * 180) / Math.PI);
+  }
+  let coherence = null;
+  if (item.arrays.coherence) {
+    const c = Array.isArray(item.arrays.coherence[0]) ? item.arrays.coherence[row] : item.arrays.coherence;
+    coherence = c.filter((_, i) => keep[i]);
+  }
+  return { x, mag, phase, coherence };
+}
+
+function rowsOf(item) {
+  const rows = item.meta?.rows;
+  if (Array.isArray(rows) && rows.length) return rows;
+  const key = Object.keys(item.arrays).find((k) => k.startsWith("receptance"));
+  const value = item.arrays[key];
+  const n = isComplex(value) ? (Array.isArray(value.re[0]) ? value.re.length : 1) : 1;
+  return Array.from({ length: n }, (_, i) => ({ position: i + 1, direction: "" }));
+}
+
+function rowLabel(row) {
+  const x = row.x_m !== undefined ? ` (x = ${fmt(row.x_m, 4)} m)` : "";
+  return `position ${row.position}${row.direction ? ` ${row.direction}` : ""}${x}`;
+}
+
+function labelled(control, text) {
+  const id = newId("ctl");
+  control.id = id;
+  return h("div.control", {}, h("label", { for: id }, text), control);
+}
+
+function select(options, value) {
+  const el = h("select");
+  for (const [v, label] of options) el.append(h("option", { value: String(v) }, label));
+  if (value !== undefined) el.value = String(value);
+  return el;
+}
+
+function unique(values) {
+  return [...new Set(values)];
+}
+
+// ---------------------------------------------------------------- frf
+function renderFrf(card, item) {
+  const rows = rowsOf(item);
+  const positions = unique(rows.map((r) => r.position));
+  const directions = unique(rows.map((r) => r.direction));
+  const ref = item.meta?.reference;
+  const posSel = select(positions.map((p) => [p, `position ${p}`]), ref?.position ?? positions[0]);
+  const dirSel = select(directions.map((d) => [d, d ? `${d} (${{ x: "longitudinal", y: "lateral", z: "vertical" }[d] || d})` : "—"]), ref?.direction ?? directions[0]);
+  const mag = plotDiv("frf-magnitude", item.name, "FRF magnitude");
+  const phase = plotDiv("frf-phase", item.name, "FRF phase");
+  const coh = item.arrays.coherence ? plotDiv("frf-coherence", item.name, "Coherence") : null;
+  const refText = ref ? `Excitation at position ${ref.position} in ${ref.direction}${ref.x_m !== undefined ? ` (x = ${fmt(ref.x_m, 4)} m)` : ""}.` : "";
+  card.append(
+    h("div.controls", {}, labelled(posSel, "Response position"), labelled(dirSel, "Direction"), h("span.help", {}, refText)),
+    mag,
+    h("div.plot-row", {}, phase, coh),
+  );
+  const update = () => {
+    let index = rows.findIndex((r) => String(r.position) === posSel.value && String(r.direction) === dirSel.value);
+    if (index < 0) index = rows.findIndex((r) => String(r.position) === posSel.value);
+    if (index < 0) index = 0;
+    const c = frfCurves(item, index);
+    const name = rowLabel(rows[index]);
+    draw(mag, [{ x: c.x, y: c.mag, type: "scatter", mode: "lines", name, line: { color: color(0) } }], {
+      title: { text: "Receptance magnitude" },
+      xaxis: { title: { text: "frequency (Hz)" }, type: "log" },
+      yaxis: { title: { text: "|H| (dB re 1 m/N)" } },
+    });
+    draw(phase, [{ x: c.x, y: c.phase, type: "scatter", mode: "lines", name, line: { color: color(1) } }], {
+      title: { text: "Phase" },
+      xaxis: { title: { text: "frequency (Hz)" }, type: "log" },
+      yaxis: { title: { text: "phase (°)" }, range: [-180, 180], dtick: 90 },
+    });
+    if (coh) {
+      draw(coh, [{ x: c.x, y: c.coherence, type: "scatter", mode: "lines", name, line: { color: color(2) } }], {
+        title: { text: "Coherence" },
+        xaxis: { title: { text: "frequency (Hz)" }, type: "log" },
+        yaxis: { title: { text: "coherence γ² (-)" }, range: [0, 1.05] },
+      });
+    }
+  };
+  posSel.addEventListener("change", update);
+  dirSel.addEventListener("change", update);
+  update();
+}
+
+// ---------------------------------------------------------------- ods
+function renderOds(card, item) {
+  const f = item.arrays.frequency_hz;
+  const xs = item.arrays.positions_m;
+  const key = Object.keys(item.arrays).find((k) => k.startsWith("values")) || "values_m_per_n";
+  const values = item.arrays[key];
+  const { unit } = nameUnit(key);
+  // Start at the strongest response: that is where an ODS is worth looking at.
+  let start = 0;
+  let best = -1;
+  values.forEach((row, i) => {
+    const s = row.reduce((a, v) => a + Math.abs(v), 0);
+    if (s > best) {
+      best = s;
+      start = i;
+    }
+  });
+  const slider = h("input", { type: "range", min: 0, max: f.length - 1, step: 1, value: start, "aria-valuetext": "" });
+  const readout = h("output.readout", {});
+  const play = h("button.secondary", { type: "button", "aria-pressed": "false" }, "▶ Play");
+  const plot = plotDiv("ods", item.name, "Operational deflection shape");
+  const dir = item.meta?.direction ? ` in ${item.meta.direction}` : "";
+  card.append(h("div.controls", {}, labelled(slider, "Frequency"), readout, play), plot);
+  let timer = null;
+  const update = () => {
+    const i = Number(slider.value);
+    const text = `${fmt(f[i], 5)} Hz`;
+    readout.textContent = text;
+    slider.setAttribute("aria-valuetext", text);
+    draw(
+      plot,
+      [
+        {
+          x: xs,
+          y: values[i],
+          type: "scatter",
+          mode: "lines+markers",
+          name: `Im(H)${dir} at ${text}`,
+          text: xs.map((_, k) => `position ${k + 1}`),
+          line: { color: color(0) },
+        },
+      ],
+      {
+        title: { text: `ODS at ${text}` },
+        xaxis: { title: { text: "position along the rail (m)" } },
+        yaxis: { title: { text: `Im(receptance) (${unit || "m/N"})` }, zeroline: true },
+        transition: { duration: 0 },
+      },
+    );
+  };
+  const stop = () => {
+    clearInterval(timer);
+    timer = null;
+    play.textContent = "▶ Play";
+    play.setAttribute("aria-pressed", "false");
+  };
+  play.addEventListener("click", () => {
+    if (timer) return stop();
+    play.textContent = "❚❚ Pause";
+    play.setAttribute("aria-pressed", "true");
+    timer = setInterval(() => {
+      if (!plot.isConnected) return stop();
+      slider.value = (Number(slider.value) + 1) % f.length;
+      update();
+    }, 120);
+  });
+  slider.addEventListener("input", update);
+  update();
+}
+
+// ---------------------------------------------------------------- modes
+function renderModes(card, item) {
+  const f = item.arrays.frequency_hz;
+  const families = item.meta?.families || [];
+  const components = item.meta?.energy_components || ["longitudinal", "vertical", "lateral", "torsion"];
+  const fractions = item.arrays.energy_fractions || [];
+  const xs = item.arrays.positions_m;
+  const shapes = item.arrays.shapes;
+  const plot = shapes ? plotDiv("mode-shape", item.name, "Mode shape") : null;
+  const tbody = h("tbody");
+  const table = h(
+    "table.data.modes",
+    {},
+    h("caption", {}, `${f.length} modes; click a row (or press Enter on it) to draw its shape.`),
+    h("thead", {}, h("tr", {}, h("th", { scope: "col" }, "#"), h("th", { scope: "col" }, "frequency (Hz)"), h("th", { scope: "col" }, "family"),
+      ...components.map((c) => h("th", { scope: "col" }, `${c} energy (%)`)))),
+    tbody,
+  );
+  const show = (i) => {
+    for (const tr of tbody.children) tr.classList.toggle("selected", Number(tr.dataset.index) === i);
+    if (!plot) return;
+    const shape = shapes[i];
+    const traces = ["x", "y", "z"].map((axis, k) => ({
+      x: xs,
+      y: shape.map((p) => p[k]),
+      type: "scatter",
+      mode: "lines+markers",
+      name: `${axis} (${{ x: "longitudinal", y: "lateral", z: "vertical" }[axis]})`,
+      line: { color: color(k) },
+    }));
+    draw(plot, traces, {
+      title: { text: `Mode ${i + 1}: ${fmt(f[i], 5)} Hz${families[i] ? `, ${families[i]}` : ""}` },
+      xaxis: { title: { text: "position along the rail (m)" } },
+      yaxis: { title: { text: "mass-normalised displacement (m/√kg)" } },
+    });
+  };
+  f.forEach((freq, i) => {
+    const tr = h(
+      "tr",
+      { tabindex: 0, dataset: { index: i }, onclick: () => show(i), onkeydown: (e) => (e.key === "Enter" || e.key === " ") && (e.preventDefault(), show(i)) },
+      h("td", {}, i + 1),
+      h("td.num", {}, fmt(freq, 5)),
+      h("td", {}, families[i] || ""),
+      ...components.map((_, k) => h("td.num", {}, fractions[i] ? (100 * fractions[i][k]).toFixed(1) : "")),
+    );
+    tbody.append(tr);
+  });
+  card.append(h("div.modes-layout", {}, h("div.table-scroll", {}, table), plot));
+  if (f.length) show(0);
+}
+
+// ---------------------------------------------------------------- signals
+const BAND_RE = /_?(band_?passed|bandpass|bp|band|filtered)(_\d+_\d+(_?mm)?)?(?=_|$)/;
+
+/** Columns grouped so that a raw signal and its band-passed version share a plot. */
+export function signalGroups(item) {
+  const axis = item.meta?.axis || (item.arrays.x_m ? "x_m" : Object.keys(item.arrays)[0]);
+  const n = item.arrays[axis]?.length;
+  const columns = (item.meta?.columns || Object.keys(item.arrays)).filter(
+    (k) => k !== axis && Array.isArray(item.arrays[k]) && item.arrays[k].length === n && !Array.isArray(item.arrays[k][0]),
+  );
+  const groups = new Map();
+  for (const col of columns) {
+    const band = BAND_RE.test(col);
+    const stem = col.replace(BAND_RE, "");
+    if (!groups.has(stem)) groups.set(stem, { stem, raw: [], band: [] });
+    groups.get(stem)[band ? "band" : "raw"].push(col);
+  }
+  return { axis, groups: [...groups.values()] };
+}
+
+function renderSignals(card, item) {
+  const { axis, groups } = signalGroups(item);
+  const x = item.arrays[axis];
+  const xTitle = axis === "x_m" ? "wheel position along the rail (m)" : withUnit(axis);
+  for (const g of groups) {
+    const { label, unit } = nameUnit(g.stem);
+    const plot = plotDiv("signals", item.name, label);
+    plot.dataset.column = g.stem;
+    card.append(plot);
+    const traces = [];
+    g.raw.forEach((col, i) => traces.push({ x, y: item.arrays[col], type: "scatter", mode: "lines", name: `${nameUnit(col).label} (raw)`, line: { color: color(i), width: 1 } }));
+    g.band.forEach((col, i) =>
+      traces.push({ x, y: item.arrays[col], type: "scatter", mode: "lines", name: `${nameUnit(col).label} (20–80 mm band-passed)`, yaxis: g.raw.length ? "y2" : "y", line: { color: color(i + 3), width: 1.5 } }),
+    );
+    const u = unit ? ` (${unit})` : "";
+    const layout = {
+      title: { text: label.replace(/^./, (c) => c.toUpperCase()) },
+      xaxis: { title: { text: xTitle } },
+      yaxis: { title: { text: `${label}${u}${g.raw.length ? "" : ", band-passed"}` } },
+    };
+    // The band-passed signal is a small ripple around zero: its own axis keeps it readable.
+    if (g.raw.length && g.band.length) {
+      layout.yaxis2 = { title: { text: `band-passed${u}` }, overlaying: "y", side: "right", showgrid: false };
+      layout.margin = { l: 70, r: 70, t: 40, b: 55 };
+    }
+    draw(plot, traces, layout);
+  }
+}
+
+// ---------------------------------------------------------------- spectrum
+function renderSpectrum(card, item, ctx) {
+  const wl = item.arrays.wavelength_m;
+  const columns = Object.keys(item.arrays).filter((k) => k !== "wavelength_m" && Array.isArray(item.arrays[k]) && item.arrays[k].length === wl.length);
+  const peaks = Array.isArray(item.meta?.peaks) ? item.meta.peaks : [];
+  const speed = ctx?.run?.spec?.speed_kmh ? ctx.run.spec.speed_kmh / 3.6 : null;
+  const plot = plotDiv("spectrum", item.name, "Wavelength spectrum");
+  card.append(plot);
+  const xmm = wl.map((v) => v * 1000);
+  const traces = columns.map((col, i) => ({ x: xmm, y: item.arrays[col], type: "scatter", mode: "lines", name: withUnit(col), line: { color: color(i) } }));
+  const first = columns[0];
+  const peakX = [];
+  const peakY = [];
+  const peakText = [];
+  for (const p of peaks) {
+    const lam = p.wavelength_m ?? (p.wavelength_mm !== undefined ? p.wavelength_mm / 1000 : undefined);
+    if (lam === undefined) continue;
+    const col = p.column && item.arrays[p.column] ? p.column : first;
+    let k = 0;
+    for (let i = 1; i < wl.length; i++) if (Math.abs(wl[i] - lam) < Math.abs(wl[k] - lam)) k = i;
+    const freq = p.frequency_hz ?? (speed ? speed / lam : undefined);
+    peakX.push(lam * 1000);
+    peakY.push(p.value ?? item.arrays[col]?.[k]);
+    peakText.push(`${fmt(lam * 1000, 3)} mm${freq ? `, ${fmt(freq, 4)} Hz` : ""}${p.mode ?? p.matched_mode ? `, ${p.mode ?? p.matched_mode}` : ""}`);
+  }
+  if (peakX.length) {
+    traces.push({ x: peakX, y: peakY, type: "scatter", mode: "markers+text", name: "dominant peaks", text: peakText, textposition: "top center", marker: { symbol: "triangle-down", size: 11, color: "#d62728" } });
+  }
+  const allPositive = columns.every((c) => item.arrays[c].every((v) => v > 0));
+  draw(plot, traces, {
+    title: { text: "Spectrum over wavelength" },
+    xaxis: { title: { text: "wavelength λ (mm)" } },
+    yaxis: { title: { text: first ? withUnit(first) : "" }, type: allPositive ? "log" : "linear" },
+    // The corrugation band of interest (20-80 mm) is shaded.
+    shapes: [{ type: "rect", xref: "x", yref: "paper", x0: 20, x1: 80, y0: 0, y1: 1, fillcolor: "rgba(255,200,0,0.12)", line: { width: 0 } }],
+  });
+  if (peaks.length) {
+    const keys = unique(peaks.flatMap((p) => Object.keys(p)));
+    const hasF = keys.includes("frequency_hz");
+    card.append(
+      h(
+        "div.table-scroll",
+        {},
+        h(
+          "table.data.peaks",
+          {},
+          h("caption", {}, `Dominant peaks${speed && !hasF ? " (f = v / λ)" : ""}`),
+          h("thead", {}, h("tr", {}, ...keys.map((k) => h("th", { scope: "col" }, withUnit(k))), speed && !hasF ? h("th", { scope: "col" }, "frequency (Hz)") : null)),
+          h(
+            "tbody",
+            {},
+            ...peaks.map((p) =>
+              h("tr", {}, ...keys.map((k) => h("td", {}, fmt(p[k], 4))), speed && !hasF && p.wavelength_m ? h("td.num", {}, fmt(speed / p.wavelength_m, 4)) : null),
+            ),
+          ),
+        ),
+      ),
+    );
+  }
+}
+
+// ---------------------------------------------------------------- table
+export function tableRows(item) {
+  if (Array.isArray(item.meta?.rows)) return item.meta.rows;
+  return null;
+}
+
+function renderTable(card, item) {
+  const rows = tableRows(item);
+  if (!rows) {
+    // The summary: a flat JSON object, shown as a definition list.
+    const data = item.meta && Object.keys(item.meta).length ? item.meta : item.arrays;
+    card.append(summaryList(data));
+    return;
+  }
+  if (!rows.length) {
+    card.append(h("p.muted", {}, "(empty table)"));
+    return;
+  }
+  const keys = unique(rows.flatMap((r) => Object.keys(r)));
+  card.append(
+    h(
+      "div.table-scroll",
+      {},
+      h(
+        "table.data",
+        {},
+        h("thead", {}, h("tr", {}, ...keys.map((k) => h("th", { scope: "col" }, withUnit(k))))),
+        h("tbody", {}, ...rows.map((r) => h("tr", {}, ...keys.map((k) => h(typeof r[k] === "number" ? "td.num" : "td", {}, typeof r[k] === "object" && r[k] !== null ? JSON.stringify(r[k]) : fmt(r[k], 5)))))),
+      ),
+    ),
+  );
+  const numeric = keys.filter((k) => rows.every((r) => typeof r[k] === "number"));
+  const labelKey = keys.find((k) => !numeric.includes(k));
+  if (rows.length < 2 || !numeric.length) return;
+  const preferred = numeric.find((k) => /fluct/.test(k)) || numeric.find((k) => k !== labelKey) || numeric[0];
+  const sel = select(numeric.map((k) => [k, withUnit(k)]), preferred);
+  const plot = plotDiv("bars", item.name, "Bar chart");
+  card.append(h("div.controls", {}, labelled(sel, "Quantity")), plot);
+  const update = () => {
+    const k = sel.value;
+    const labels = rows.map((r, i) => (labelKey ? (typeof r[labelKey] === "object" ? JSON.stringify(r[labelKey]) : String(r[labelKey])) : String(i + 1)));
+    draw(plot, [{ x: labels, y: rows.map((r) => r[k]), type: "bar", name: withUnit(k), marker: { color: color(0) } }], {
+      title: { text: `${nameUnit(k).label} per ${labelKey ? nameUnit(labelKey).label : "row"}` },
+      xaxis: { title: { text: labelKey ? withUnit(labelKey) : "row" }, type: "category" },
+      yaxis: { title: { text: withUnit(k) } },
+    });
+  };
+  sel.addEventListener("change", update);
+  update();
+}
+
+export function summaryList(data) {
+  const dl = h("dl.summary");
+  for (const [k, v] of Object.entries(data || {})) {
+    dl.append(h("dt", {}, withUnit(k)), h("dd", {}, v !== null && typeof v === "object" ? h("pre", {}, JSON.stringify(v, null, 2)) : fmt(v, 6)));
+  }
+  return dl;
+}
+
+const RENDERERS = { frf: renderFrf, ods: renderOds, modes: renderModes, signals: renderSignals, spectrum: renderSpectrum, table: renderTable };
+
+/** Draw one result item (the JSON export of the API) into card. */
+export function renderItem(card, item, ctx = {}) {
+  const fn = RENDERERS[item.type];
+  if (!fn) {
+    card.append(h("p.muted", {}, `No view for result type "${item.type}"; use the downloads.`));
+    return;
+  }
+  try {
+    fn(card, item, ctx);
+  } catch (err) {
+    console.error(err);
+    card.append(h("p.error", {}, `This result could not be drawn: ${err.message}`));
+  }
+}
