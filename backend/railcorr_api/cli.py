@@ -1,0 +1,184 @@
+"""``railcorr serve`` and ``railcorr admin``: the service commands of the CLI.
+
+``worker/railcorr/cli.py`` calls :func:`add_service_commands` when this
+package is installed.
+
+* ``railcorr serve [--host H] [--port P] [--data-dir D] [--open] [--no-worker]``
+  — embedded mode: SQLite and the Celery filesystem transport under ``D``,
+  migrations applied, a local team/user/token created on first start (the
+  token is printed and written to ``D/token``), one worker process started
+  beside the API (it dies with the server), the dashboard at ``http://H:P/``.
+* ``railcorr admin create-token --team NAME [--user U] [--data-dir D | --database-url U]``
+  prints a new token for that team (team and user created when new).
+* ``railcorr admin migrate [--data-dir D | --database-url U]`` — ``alembic upgrade head``.
+* ``railcorr admin reap`` — requeue or fail the runs of dead workers once.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+LOCAL_TEAM = "local"
+LOCAL_USER = "local"
+
+
+def _configure(data_dir: str | None = None, database_url: str | None = None):
+    """Put the options into the environment (the worker subprocess reads the same) and reload settings."""
+    if data_dir:
+        os.environ["RAILCORR_DATA_DIR"] = str(Path(data_dir).resolve())
+    if database_url:
+        os.environ["RAILCORR_DATABASE_URL"] = database_url
+    from .settings import get_settings
+
+    get_settings.cache_clear()
+    settings = get_settings()
+    settings.data_dir.mkdir(parents=True, exist_ok=True)
+    return settings
+
+
+def local_token(settings) -> str:
+    """The embedded mode's token: read from ``DATA_DIR/token`` when still valid, else created and written."""
+    from . import db
+    from .security import create_token, user_for_token
+
+    path = settings.data_dir / "token"
+    url = settings.effective_database_url
+    if path.is_file():
+        token = path.read_text().strip()
+        with db.session_scope(url) as s:
+            if user_for_token(s, token) is not None:
+                return token
+    with db.session_scope(url) as s:
+        token = create_token(s, LOCAL_TEAM, LOCAL_USER)
+    path.write_text(token + "\n")
+    path.chmod(0o600)
+    return token
+
+
+def start_worker(settings, *, parent_pid: int | None = None, log_path: Path | None = None) -> subprocess.Popen:
+    """Start one Celery worker in its own process group (so that it can be stopped as a whole)."""
+    env = dict(os.environ)
+    if parent_pid is not None:
+        env["RAILCORR_PARENT_PID"] = str(parent_pid)
+    cmd = [sys.executable, "-m", "celery", "-A", "railcorr_worker.app", "worker", "--pool=prefork",
+           f"--concurrency={settings.worker_concurrency}", "-Q", settings.queue_name, "--loglevel=INFO",
+           "-n", f"railcorr-{os.getpid()}@%h"]
+    out = open(log_path, "ab") if log_path else None
+    return subprocess.Popen(cmd, env=env, start_new_session=True, stdout=out, stderr=subprocess.STDOUT if out else None)
+
+
+def stop_worker(proc: subprocess.Popen, grace_s: float = 10.0) -> None:
+    """Stop a worker started by :func:`start_worker`: SIGTERM to its group, then SIGKILL."""
+    if proc.poll() is not None:
+        return
+    try:
+        os.killpg(proc.pid, signal.SIGTERM)
+        proc.wait(grace_s)
+    except subprocess.TimeoutExpired:
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait(5)
+    except ProcessLookupError:
+        pass
+
+
+def cmd_serve(args: argparse.Namespace) -> int:
+    settings = _configure(args.data_dir)
+    from . import db
+
+    db.migrate(settings.effective_database_url)
+    token = local_token(settings)
+    url = f"http://{args.host}:{args.port}/"
+    print(f"RailCorr {url}  (data in {settings.data_dir.resolve()})", flush=True)
+    print(f"API token: {token}  (also in {settings.data_dir / 'token'})", flush=True)
+    worker = None
+    if not args.no_worker:
+        worker = start_worker(settings, parent_pid=os.getpid(), log_path=settings.data_dir / "worker.log")
+        print(f"worker pid {worker.pid} (log: {settings.data_dir / 'worker.log'})", flush=True)
+    if args.open:
+        def _open() -> None:
+            try:
+                import webbrowser
+
+                webbrowser.open(url)
+            except Exception:  # no browser on this machine: the URL is printed above
+                pass
+
+        threading.Timer(1.5, _open).start()
+    try:
+        import uvicorn
+
+        from .api import create_app
+
+        uvicorn.run(create_app(settings), host=args.host, port=args.port, log_level="info")
+    finally:
+        if worker is not None:
+            stop_worker(worker)
+    return 0
+
+
+def cmd_create_token(args: argparse.Namespace) -> int:
+    settings = _configure(args.data_dir, args.database_url)
+    from . import db
+    from .security import create_token
+
+    url = settings.effective_database_url
+    db.migrate(url)
+    with db.session_scope(url) as s:
+        token = create_token(s, args.team, args.user)
+    print(token)
+    return 0
+
+
+def cmd_migrate(args: argparse.Namespace) -> int:
+    settings = _configure(args.data_dir, args.database_url)
+    from . import db
+
+    db.migrate(settings.effective_database_url)
+    print("database at the newest schema", file=sys.stderr)
+    return 0
+
+
+def cmd_reap(args: argparse.Namespace) -> int:
+    settings = _configure(args.data_dir, args.database_url)
+    from railcorr_worker.tasks import reap_once
+
+    print(f"requeued {reap_once()} run(s)", file=sys.stderr)
+    return 0
+
+
+def _db_options(parser: argparse.ArgumentParser) -> None:
+    group = parser.add_mutually_exclusive_group()
+    group.add_argument("--data-dir", help="embedded data folder (its SQLite database)")
+    group.add_argument("--database-url", help="SQLAlchemy URL, e.g. postgresql+psycopg://user@host/railcorr")
+
+
+def add_service_commands(sub: argparse._SubParsersAction) -> None:
+    """Add ``serve`` and ``admin`` to the ``railcorr`` command line."""
+    serve = sub.add_parser("serve", help="embedded service: API, one worker, SQLite, dashboard")
+    serve.add_argument("--host", default="127.0.0.1", help="address to listen on (default 127.0.0.1)")
+    serve.add_argument("--port", type=int, default=8000, help="port (default 8000)")
+    serve.add_argument("--data-dir", default=None, help="data folder (default: RAILCORR_DATA_DIR or ./data)")
+    serve.add_argument("--open", action="store_true", help="open the dashboard in a browser")
+    serve.add_argument("--no-worker", action="store_true", help="do not start a worker (start one elsewhere)")
+    serve.set_defaults(func=cmd_serve)
+
+    admin = sub.add_parser("admin", help="administration: tokens, migrations")
+    asub = admin.add_subparsers(dest="admin_command", required=True)
+    tok = asub.add_parser("create-token", help="print a new API token for a team (created when new)")
+    tok.add_argument("--team", required=True, help="team name")
+    tok.add_argument("--user", default="admin", help="user name within the team (default admin)")
+    _db_options(tok)
+    tok.set_defaults(func=cmd_create_token)
+    mig = asub.add_parser("migrate", help="bring the database to the newest schema (alembic upgrade head)")
+    _db_options(mig)
+    mig.set_defaults(func=cmd_migrate)
+    reap = asub.add_parser("reap", help="requeue or fail the runs of dead workers once")
+    _db_options(reap)
+    reap.set_defaults(func=cmd_reap)

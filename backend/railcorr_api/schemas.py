@@ -1,0 +1,172 @@
+"""Request and response bodies of the REST API (they make the OpenAPI document).
+
+Every field has a description; numbers carry their unit in the name and the
+description. Study specs themselves are described by the study JSON Schema
+(``GET /api/schema/study``, from ``railcorr.schema``).
+"""
+
+from __future__ import annotations
+
+from typing import Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field
+
+RunStatus = Literal["queued", "running", "succeeded", "failed", "cancelled"]
+
+
+class ErrorItem(BaseModel):
+    field: str = Field(description="Dotted path of the offending field as the user wrote it, e.g. 'model.constraint'.")
+    message: str = Field(description="What is wrong, with the allowed range for numeric fields.")
+
+
+class ValidationErrorBody(BaseModel):
+    detail: list[ErrorItem] = Field(description="One entry per invalid field.")
+
+
+class MessageBody(BaseModel):
+    detail: str = Field(description="Human-readable reason.")
+
+
+class Health(BaseModel):
+    status: Literal["ok", "degraded"] = Field(description="'ok' when the database and the broker answer.")
+    database: str = Field(description="'ok' or the connection error.")
+    broker: str = Field(description="'ok' or the connection error.")
+    solver_version: str = Field(description="Version of the solver whose results this service stores.")
+
+
+class Preset(BaseModel):
+    preset: str = Field(description="Model preset name (the 'preset' field of a study's model).")
+    description: str = Field(description="What the preset models.")
+    defaults: dict[str, Any] = Field(description="Every model field with its default value (SI units, see the study schema).")
+
+
+class Me(BaseModel):
+    user: str = Field(description="Name of the user the token belongs to.")
+    team: str = Field(description="Name of the user's team; every run and study seen belongs to it.")
+
+
+class StudyCreate(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+    name: str = Field(min_length=1, max_length=200, description="Short name of the study (a group of runs).")
+    description: str = Field("", max_length=10000, description="Free text: purpose, assumptions.")
+
+
+class StudyOut(BaseModel):
+    id: str = Field(description="Study id (UUID).")
+    name: str = Field(description="Short name.")
+    description: str = Field(description="Free text.")
+    created_at: str | None = Field(description="Creation time, ISO 8601 UTC.")
+    run_count: int = Field(description="Number of runs in the study.")
+
+
+class RunCreate(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+    spec: dict[str, Any] = Field(
+        description="A study as in the study JSON Schema (kind modal, hammer, vehicle_track or constraint_comparison; "
+        "sweeps go to POST /api/sweeps). Units are SI except speed_kmh."
+    )
+    study_id: str | None = Field(None, description="Study (group) the run belongs to, or null.")
+    tags: list[str] = Field(default_factory=list, max_length=50, description="Labels for searching, e.g. 'baseline'.")
+    notes: str = Field("", max_length=100000, description="Free text notes.")
+    fresh: bool = Field(
+        False, description="Compute again even when an identical study (same canonical spec and solver version) succeeded before."
+    )
+
+
+class RunAccepted(BaseModel):
+    id: str = Field(description="Run id (UUID).")
+    status: RunStatus = Field(description="'queued', or 'succeeded' at once for a cache hit.")
+    cached: bool = Field(description="True when the run is answered from the archive (identical input and solver version).")
+
+
+class RunOut(BaseModel):
+    id: str = Field(description="Run id (UUID).")
+    kind: str = Field(description="Study kind: modal, hammer, vehicle_track or constraint_comparison.")
+    status: RunStatus = Field(description="Lifecycle state; succeeded, failed and cancelled are final.")
+    progress: float = Field(ge=0.0, le=1.0, description="Fraction done, 0 to 1 (dimensionless).")
+    phase: str = Field(description="What the solver is doing, e.g. 'modal analysis'.")
+    spec: dict[str, Any] = Field(description="The validated study with every default filled in (SI units except speed_kmh).")
+    error: str | None = Field(description="Reason of a failure, else null.")
+    solver_version: str = Field(description="Solver version the run uses (part of the cache key).")
+    created_at: str | None = Field(description="Submission time, ISO 8601 UTC.")
+    started_at: str | None = Field(description="Start of the current attempt, ISO 8601 UTC, or null.")
+    finished_at: str | None = Field(description="End time, ISO 8601 UTC, or null.")
+    elapsed_s: float = Field(description="Solver wall time, s (for a cache hit: of the original run; while running: so far).")
+    cached: bool = Field(description="True when the results come from an earlier identical run.")
+    cached_from: str | None = Field(None, description="For a cache hit: the id of the run whose results are shown.")
+    tags: list[str] = Field(description="Labels.")
+    notes: str = Field(description="Free text notes.")
+    study_id: str | None = Field(description="Study (group) id, or null.")
+    sweep_id: str | None = Field(description="Sweep id when the run is a grid point of a sweep, else null.")
+    attempts: int = Field(description="Attempt number (1 for the first; retries and requeues after a lost worker add 1).")
+    revision: int = Field(description="Change counter of the run (increases on every change).")
+
+
+class RunList(BaseModel):
+    items: list[RunOut] = Field(description="Runs of this page, newest first.")
+    total: int = Field(description="Number of runs matching the filters (all pages).")
+
+
+class RunPatch(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+    tags: list[str] | None = Field(None, max_length=50, description="New tags (replace the old ones), or omitted.")
+    notes: str | None = Field(None, max_length=100000, description="New notes, or omitted.")
+
+
+class ArrayInfo(BaseModel):
+    name: str = Field(description="Array name; its unit is in the name (e.g. frequency_hz).")
+    dtype: str = Field(description="NumPy dtype string, e.g. '<f8' or '<c16'.")
+    shape: list[int] = Field(description="Array shape.")
+
+
+class ResultInfo(BaseModel):
+    name: str = Field(description="Result item name (use it in the results/{name} URL).")
+    type: Literal["frf", "ods", "modes", "signals", "spectrum", "table"] = Field(
+        description="Result type; layouts in worker/railcorr/results.py."
+    )
+    formats: list[str] = Field(description="Formats it can be downloaded in: json, csv, npy and, for frf/modes, uff.")
+    arrays: list[ArrayInfo] = Field(default_factory=list, description="Arrays of the item (none for tables).")
+
+
+class ResultJson(BaseModel):
+    name: str = Field(description="Result item name.")
+    type: str = Field(description="Result type.")
+    meta: dict[str, Any] = Field(description="Metadata: axis, rows, reference, families, units in names.")
+    arrays: dict[str, Any] = Field(description="Arrays as nested lists; complex ones as {'re': [...], 'im': [...]}; NaN as null.")
+
+
+class SweepCreate(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+    spec: dict[str, Any] = Field(description="A study of kind 'sweep': a base study and a grid of parameter values.")
+    study_id: str | None = Field(None, description="Study (group) every point's run belongs to, or null.")
+    tags: list[str] = Field(default_factory=list, max_length=50, description="Tags given to the sweep and every point's run.")
+
+
+class SweepAccepted(BaseModel):
+    id: str = Field(description="Sweep id (UUID).")
+    run_ids: list[str] = Field(description="One run per grid point, in grid order.")
+
+
+class SweepPointOut(BaseModel):
+    index: int = Field(description="Position of the point in the grid (cartesian product order).")
+    assignment: dict[str, Any] = Field(description="Parameter path -> value at this point (units as in the study schema).")
+    run_id: str = Field(description="The point's run.")
+    status: RunStatus = Field(description="Status of the point's run.")
+    progress: float = Field(description="Fraction done of the point's run, 0 to 1.")
+
+
+class SweepOut(BaseModel):
+    id: str = Field(description="Sweep id (UUID).")
+    spec: dict[str, Any] = Field(description="The validated sweep study.")
+    study_id: str | None = Field(description="Study (group) id, or null.")
+    tags: list[str] = Field(description="Tags.")
+    created_at: str | None = Field(description="Submission time, ISO 8601 UTC.")
+    status: str = Field(description="queued, running (some points unfinished), succeeded, failed (a point failed) or cancelled.")
+    point_count: int = Field(description="Number of grid points.")
+    done_count: int = Field(description="Points in a final state.")
+    points: list[SweepPointOut] | None = Field(None, description="Every point (only in GET /api/sweeps/{id}).")
+    table: list[dict[str, Any]] | None = Field(
+        None,
+        description="One row per succeeded point: 'grid.PATH' values, run_id, and every numeric scalar of the run's summary "
+        "(dotted names; units in the names).",
+    )

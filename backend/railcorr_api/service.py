@@ -1,0 +1,641 @@
+"""The service layer: every rule of the archive, independent of HTTP.
+
+Routes (``api.py``) and the worker (``railcorr_worker``) call these
+functions with a SQLAlchemy session. Conventions:
+
+* Every run belongs to a team; a lookup of another team's run is
+  :class:`NotFound` (the API answers 404, never 403, so ids do not leak).
+* ``Run.revision`` is incremented on every change; event streams compare it.
+* State changes that may race (claim by a worker, final write, reaping a lost
+  run) are conditional UPDATEs ("compare and set" on status and attempt), so
+  two processes can never both win.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import io
+import json
+import math
+from datetime import datetime, timedelta, timezone
+from typing import Any, Callable, Iterable
+
+import numpy as np
+from sqlalchemy import and_, delete, func, or_, select, update
+from sqlalchemy.orm import Session, selectinload, undefer
+
+import railcorr
+from railcorr.results import ResultItem, StudyResult
+from railcorr.schema import canonical_study_json
+
+from .models import (
+    FINAL_STATUSES,
+    ResultArrayRow,
+    ResultItemRow,
+    Run,
+    RunParam,
+    RunTag,
+    Study,
+    Sweep,
+    SweepPoint,
+    utcnow,
+)
+
+#: Enqueue callback: (run_id, attempt) -> None; sends the Celery message.
+Enqueue = Callable[[str, int], None]
+
+
+class NotFound(Exception):
+    """The object does not exist or belongs to another team."""
+
+
+class Conflict(Exception):
+    """The request does not fit the object's state (e.g. retrying a succeeded run)."""
+
+
+def solver_version() -> str:
+    """Version of the installed solver (part of every cache key)."""
+    return railcorr.SOLVER_VERSION
+
+
+def as_utc(value: datetime | None) -> datetime | None:
+    """A timezone-aware UTC datetime (SQLite hands back naive ones, which are UTC here)."""
+    if value is None:
+        return None
+    return value if value.tzinfo else value.replace(tzinfo=timezone.utc)
+
+
+def iso(value: datetime | None) -> str | None:
+    """ISO 8601 UTC text of a datetime, or None."""
+    value = as_utc(value)
+    return value.isoformat().replace("+00:00", "Z") if value else None
+
+
+def cache_key(canonical_json: str, version: str) -> str:
+    """SHA-256 of the canonical study JSON and the solver version."""
+    return hashlib.sha256(f"{version}\n{canonical_json}".encode("utf-8")).hexdigest()
+
+
+def flatten_params(spec: Any, prefix: str = "") -> list[tuple[str, str, float | None]]:
+    """Scalar leaves of a spec as ``(dotted path, text, number or None)`` (lists are skipped)."""
+    out: list[tuple[str, str, float | None]] = []
+    if isinstance(spec, dict):
+        for key, value in spec.items():
+            out.extend(flatten_params(value, f"{prefix}{key}."))
+        return out
+    if isinstance(spec, list):
+        return out
+    path = prefix[:-1]
+    if spec is None:
+        return out
+    if isinstance(spec, bool):
+        return [(path, "true" if spec else "false", None)]
+    if isinstance(spec, (int, float)):
+        return [(path, format(spec, "g") if isinstance(spec, float) else str(spec), float(spec))]
+    return [(path, str(spec)[:200], None)]
+
+
+def flat_scalars(summary: Any, prefix: str = "") -> dict[str, float]:
+    """Numeric scalars of a run summary as ``{"a.b": value}`` (the sweep table's columns)."""
+    out: dict[str, float] = {}
+    if not isinstance(summary, dict):
+        return out
+    for key, value in summary.items():
+        name = f"{prefix}{key}"
+        if isinstance(value, bool):
+            continue
+        if isinstance(value, (int, float)):
+            out[name] = float(value)
+        elif isinstance(value, dict):
+            out.update(flat_scalars(value, name + "."))
+    return out
+
+
+# --------------------------------------------------------------------------
+# Runs
+# --------------------------------------------------------------------------
+def run_to_dict(run: Run) -> dict[str, Any]:
+    """The API form of a run (docs/api-contract.md)."""
+    elapsed = run.elapsed_s
+    if elapsed is None and run.started_at is not None:
+        end = as_utc(run.finished_at) or utcnow()
+        elapsed = max((end - as_utc(run.started_at)).total_seconds(), 0.0)
+    return {
+        "id": run.id,
+        "kind": run.kind,
+        "status": run.status,
+        "progress": float(run.progress or 0.0),
+        "phase": run.phase,
+        "spec": run.spec,
+        "error": run.error,
+        "solver_version": run.solver_version,
+        "created_at": iso(run.created_at),
+        "started_at": iso(run.started_at),
+        "finished_at": iso(run.finished_at),
+        "elapsed_s": float(elapsed or 0.0),
+        "cached": bool(run.cached),
+        "cached_from": run.cached_from_id,
+        "tags": list(run.tags or []),
+        "notes": run.notes or "",
+        "study_id": run.study_id,
+        "sweep_id": run.sweep_id,
+        "attempts": run.attempts,
+        "revision": run.revision,
+    }
+
+
+def _check_study(session: Session, team_id: int, study_id: str | None) -> None:
+    if study_id is None:
+        return
+    study = session.get(Study, study_id)
+    if study is None or study.team_id != team_id:
+        raise NotFound(f"study {study_id}")
+
+
+def _clean_tags(tags: Iterable[str]) -> list[str]:
+    seen: list[str] = []
+    for tag in tags:
+        tag = str(tag).strip()[:100]
+        if tag and tag not in seen:
+            seen.append(tag)
+    return seen
+
+
+def _set_tags(session: Session, run: Run, tags: list[str]) -> None:
+    run.tags = tags
+    session.execute(delete(RunTag).where(RunTag.run_id == run.id))
+    session.add_all(RunTag(run_id=run.id, tag=t) for t in tags)
+
+
+def create_run(
+    session: Session,
+    team_id: int,
+    study: Any,
+    *,
+    study_id: str | None = None,
+    sweep_id: str | None = None,
+    tags: Iterable[str] = (),
+    notes: str = "",
+    fresh: bool = False,
+) -> tuple[Run, bool]:
+    """Add a run of a validated (non-sweep) study; returns ``(run, needs_enqueue)``.
+
+    A cache hit (same canonical spec and solver version as a succeeded run
+    of the team, and ``fresh`` false) is created ``succeeded`` at once with
+    ``cached`` true and points at the original's results. The caller commits
+    and then enqueues when ``needs_enqueue``.
+    """
+    _check_study(session, team_id, study_id)
+    canonical = canonical_study_json(study)
+    version = solver_version()
+    key = cache_key(canonical, version)
+    spec = json.loads(canonical)
+    now = utcnow()
+    run = Run(
+        team_id=team_id,
+        study_id=study_id,
+        sweep_id=sweep_id,
+        kind=study.kind,
+        spec=spec,
+        cache_key=key,
+        solver_version=version,
+        notes=notes or "",
+        created_at=now,
+        queued_at=now,
+        updated_at=now,
+    )
+    source = None
+    if not fresh:
+        source = session.scalar(
+            select(Run)
+            .where(Run.team_id == team_id, Run.cache_key == key, Run.status == "succeeded", Run.cached.is_(False))
+            .order_by(Run.finished_at.desc())
+            .limit(1)
+        )
+    if source is not None:
+        run.status = "succeeded"
+        run.cached = True
+        run.cached_from_id = source.id
+        run.progress = 1.0
+        run.phase = "served from the archive"
+        run.summary = source.summary
+        run.elapsed_s = source.elapsed_s
+        run.started_at = now
+        run.finished_at = now
+    session.add(run)
+    session.flush()
+    _set_tags(session, run, _clean_tags(tags))
+    session.add_all(RunParam(run_id=run.id, path=p, value_text=t, value_num=n) for p, t, n in flatten_params(spec))
+    session.flush()
+    return run, source is None
+
+
+def get_run(session: Session, team_id: int, run_id: str) -> Run:
+    """The run ``run_id`` of the team, else :class:`NotFound`."""
+    run = session.get(Run, run_id)
+    if run is None or run.team_id != team_id:
+        raise NotFound(f"run {run_id}")
+    return run
+
+
+def parse_param_filter(text: str) -> tuple[str, str]:
+    """``"model.constraint=3"`` -> ``("model.constraint", "3")``; ValueError when malformed."""
+    path, sep, value = text.partition("=")
+    path, value = path.strip(), value.strip()
+    if not sep or not path:
+        raise ValueError("param must be PATH=VALUE, e.g. model.constraint=3")
+    return path, value
+
+
+def list_runs(
+    session: Session,
+    team_id: int,
+    *,
+    kind: str | None = None,
+    status: str | None = None,
+    tag: str | None = None,
+    study_id: str | None = None,
+    sweep_id: str | None = None,
+    created_after: datetime | None = None,
+    created_before: datetime | None = None,
+    params: list[str] | None = None,
+    q: str | None = None,
+    limit: int = 50,
+    offset: int = 0,
+) -> tuple[list[Run], int]:
+    """Runs of a team matching every given filter, newest first, and the total count."""
+    conds = [Run.team_id == team_id]
+    if kind:
+        conds.append(Run.kind == kind)
+    if status:
+        conds.append(Run.status.in_([s.strip() for s in status.split(",") if s.strip()]))
+    if tag:
+        conds.append(select(RunTag.run_id).where(RunTag.run_id == Run.id, RunTag.tag == tag).exists())
+    if study_id:
+        conds.append(Run.study_id == study_id)
+    if sweep_id:
+        conds.append(Run.sweep_id == sweep_id)
+    if created_after:
+        conds.append(Run.created_at >= created_after)
+    if created_before:
+        conds.append(Run.created_at <= created_before)
+    for text in params or []:
+        path, value = parse_param_filter(text)
+        match = RunParam.value_text == value
+        try:
+            number = float(value)
+        except ValueError:
+            number = None
+        if number is not None and math.isfinite(number):
+            # Relative tolerance: 140 matches 140.0 and 1e8 matches 100000000.0.
+            tol = 1e-9 * max(abs(number), 1e-300)
+            match = or_(match, and_(RunParam.value_num >= number - tol, RunParam.value_num <= number + tol))
+        if value.lower() in ("true", "false"):
+            match = or_(match, RunParam.value_text == value.lower())
+        conds.append(select(RunParam.run_id).where(RunParam.run_id == Run.id, RunParam.path == path, match).exists())
+    if q:
+        like = f"%{q.lower()}%"
+        conds.append(
+            or_(
+                func.lower(Run.notes).like(like),
+                select(RunTag.run_id).where(RunTag.run_id == Run.id, func.lower(RunTag.tag).like(like)).exists(),
+            )
+        )
+    where = and_(*conds)
+    total = session.scalar(select(func.count()).select_from(Run).where(where)) or 0
+    rows = session.scalars(
+        select(Run).where(where).order_by(Run.created_at.desc(), Run.id.desc()).limit(limit).offset(offset)
+    ).all()
+    return list(rows), int(total)
+
+
+def patch_run(session: Session, team_id: int, run_id: str, tags: list[str] | None, notes: str | None) -> Run:
+    """Replace a run's tags and/or notes."""
+    run = get_run(session, team_id, run_id)
+    if tags is not None:
+        _set_tags(session, run, _clean_tags(tags))
+    if notes is not None:
+        run.notes = notes
+    run.revision += 1
+    run.updated_at = utcnow()
+    session.flush()
+    return run
+
+
+def cancel_run(session: Session, team_id: int, run_id: str) -> Run:
+    """Cancel a run: a queued one at once, a running one by the flag its worker polls.
+
+    A run already in a final state is returned unchanged.
+    """
+    run = get_run(session, team_id, run_id)
+    now = utcnow()
+    if run.status == "queued":
+        session.execute(
+            update(Run)
+            .where(Run.id == run.id, Run.status == "queued")
+            .values(status="cancelled", cancel_requested=True, finished_at=now, phase="cancelled",
+                    revision=Run.revision + 1, updated_at=now)
+        )
+    elif run.status == "running":
+        session.execute(
+            update(Run)
+            .where(Run.id == run.id, Run.status == "running")
+            .values(cancel_requested=True, phase="cancel requested", revision=Run.revision + 1, updated_at=now)
+        )
+    session.flush()
+    session.refresh(run)
+    return run
+
+
+def retry_run(session: Session, team_id: int, run_id: str) -> Run:
+    """Queue a failed or cancelled run again as a new attempt (same id); old results are dropped."""
+    run = get_run(session, team_id, run_id)
+    if run.status not in ("failed", "cancelled"):
+        raise Conflict(f"only a failed or cancelled run can be retried (this one is {run.status})")
+    now = utcnow()
+    session.execute(delete(ResultItemRow).where(ResultItemRow.run_id == run.id))
+    result = session.execute(
+        update(Run)
+        .where(Run.id == run.id, Run.status == run.status, Run.attempts == run.attempts)
+        .values(status="queued", attempts=Run.attempts + 1, cancel_requested=False, error=None, progress=0.0,
+                phase="queued (retry)", started_at=None, finished_at=None, heartbeat_at=None, summary=None,
+                elapsed_s=None, worker=None, queued_at=now, revision=Run.revision + 1, updated_at=now)
+    )
+    if result.rowcount != 1:
+        raise Conflict("the run changed meanwhile; try again")
+    session.flush()
+    session.refresh(run)
+    return run
+
+
+def mark_enqueue_failed(session: Session, run_id: str, attempt: int, reason: str) -> None:
+    """Fail a queued run whose message could not be sent to the broker."""
+    now = utcnow()
+    session.execute(
+        update(Run)
+        .where(Run.id == run_id, Run.status == "queued", Run.attempts == attempt)
+        .values(status="failed", error=f"could not queue the run: {reason}", finished_at=now, phase="failed",
+                revision=Run.revision + 1, updated_at=now)
+    )
+
+
+# --------------------------------------------------------------------------
+# Studies
+# --------------------------------------------------------------------------
+def study_to_dict(session: Session, study: Study) -> dict[str, Any]:
+    count = session.scalar(select(func.count()).select_from(Run).where(Run.study_id == study.id)) or 0
+    return {
+        "id": study.id,
+        "name": study.name,
+        "description": study.description,
+        "created_at": iso(study.created_at),
+        "run_count": int(count),
+    }
+
+
+# --------------------------------------------------------------------------
+# Sweeps
+# --------------------------------------------------------------------------
+def create_sweep(
+    session: Session, team_id: int, sweep_study: Any, *, study_id: str | None, tags: Iterable[str]
+) -> tuple[Sweep, list[tuple[Run, bool]]]:
+    """Fan a validated sweep out into one run per grid point (each one may be a cache hit)."""
+    _check_study(session, team_id, study_id)
+    tags = _clean_tags(tags)
+    sweep = Sweep(team_id=team_id, study_id=study_id, spec=json.loads(canonical_study_json(sweep_study)), tags=tags)
+    session.add(sweep)
+    session.flush()
+    runs = []
+    for index, (assignment, point) in enumerate(sweep_study.points()):
+        run, needs = create_run(session, team_id, point, study_id=study_id, sweep_id=sweep.id, tags=tags)
+        session.add(SweepPoint(sweep_id=sweep.id, index=index, assignment=assignment, run_id=run.id))
+        runs.append((run, needs))
+    session.flush()
+    return sweep, runs
+
+
+def get_sweep(session: Session, team_id: int, sweep_id: str) -> Sweep:
+    sweep = session.get(Sweep, sweep_id)
+    if sweep is None or sweep.team_id != team_id:
+        raise NotFound(f"sweep {sweep_id}")
+    return sweep
+
+
+def sweep_status(statuses: list[str]) -> str:
+    """Status of a sweep from its points: running while any is unfinished, else succeeded/failed/cancelled."""
+    if not statuses:
+        return "succeeded"
+    if any(s == "running" for s in statuses):
+        return "running"
+    if any(s == "queued" for s in statuses):
+        return "running" if any(s in FINAL_STATUSES for s in statuses) else "queued"
+    if all(s == "succeeded" for s in statuses):
+        return "succeeded"
+    if any(s == "failed" for s in statuses):
+        return "failed"
+    return "cancelled"
+
+
+def sweep_to_dict(session: Session, sweep: Sweep, with_points: bool = True) -> dict[str, Any]:
+    """The API form of a sweep, with its points and its table of scalar results."""
+    pts = session.execute(
+        select(SweepPoint, Run).join(Run, Run.id == SweepPoint.run_id).where(SweepPoint.sweep_id == sweep.id)
+        .order_by(SweepPoint.index)
+    ).all()
+    statuses = [run.status for _, run in pts]
+    out: dict[str, Any] = {
+        "id": sweep.id,
+        "spec": sweep.spec,
+        "study_id": sweep.study_id,
+        "tags": list(sweep.tags or []),
+        "created_at": iso(sweep.created_at),
+        "status": sweep_status(statuses),
+        "point_count": len(pts),
+        "done_count": sum(1 for s in statuses if s in FINAL_STATUSES),
+    }
+    if with_points:
+        out["points"] = [
+            {"index": p.index, "assignment": p.assignment, "run_id": r.id, "status": r.status,
+             "progress": float(r.progress or 0.0)}
+            for p, r in pts
+        ]
+        table = []
+        for p, r in pts:
+            if r.status != "succeeded":
+                continue
+            row: dict[str, Any] = {f"grid.{k}": v for k, v in p.assignment.items()}
+            row["run_id"] = r.id
+            row.update(flat_scalars(r.summary or {}))
+            table.append(row)
+        out["table"] = table
+    return out
+
+
+# --------------------------------------------------------------------------
+# Results
+# --------------------------------------------------------------------------
+def array_to_npy(array: np.ndarray) -> bytes:
+    """``.npy`` bytes of an array, written without pickle."""
+    buf = io.BytesIO()
+    np.save(buf, np.ascontiguousarray(array), allow_pickle=False)
+    return buf.getvalue()
+
+
+def npy_to_array(data: bytes) -> np.ndarray:
+    """An array back from ``.npy`` bytes (``allow_pickle=False``: bytes are never code)."""
+    return np.load(io.BytesIO(data), allow_pickle=False)
+
+
+def _json_safe(value: Any) -> Any:
+    """Plain JSON of a summary or meta (NumPy scalars/arrays converted, non-finite -> None)."""
+    if isinstance(value, dict):
+        return {str(k): _json_safe(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_json_safe(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return _json_safe(value.tolist())
+    if isinstance(value, np.generic):
+        value = value.item()
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, complex):
+        return {"re": value.real, "im": value.imag}
+    return value
+
+
+def result_rows(result: StudyResult) -> list[ResultItemRow]:
+    """Database rows of a study result's items (not yet attached to a run)."""
+    rows = []
+    for position, item in enumerate(result.items):
+        row = ResultItemRow(position=position, name=item.name, type=item.type, meta=_json_safe(item.meta))
+        for apos, (name, array) in enumerate(item.arrays.items()):
+            arr = np.asarray(array)
+            row.arrays.append(
+                ResultArrayRow(position=apos, name=name, dtype=arr.dtype.str, shape=list(arr.shape),
+                               nbytes=int(arr.nbytes), data=array_to_npy(arr))
+            )
+        rows.append(row)
+    return rows
+
+
+def finish_run(
+    session: Session,
+    run_id: str,
+    attempt: int,
+    *,
+    status: str,
+    result: StudyResult | None = None,
+    error: str | None = None,
+    elapsed_s: float | None = None,
+) -> bool:
+    """Write a run's final state and (on success) its results in the session's transaction.
+
+    Only the attempt that holds the run (``running`` with this attempt
+    number) may finish it; returns False, writing nothing, otherwise (the run
+    was reaped and requeued meanwhile). The caller commits once: results and
+    state land together or not at all.
+    """
+    now = utcnow()
+    values: dict[str, Any] = dict(status=status, finished_at=now, error=error, revision=Run.revision + 1,
+                                  updated_at=now, elapsed_s=elapsed_s, heartbeat_at=now)
+    if status == "succeeded":
+        values.update(progress=1.0, phase="done", summary=_json_safe(result.summary if result else {}))
+    else:
+        values.update(phase=status)
+    claimed = session.execute(
+        update(Run).where(Run.id == run_id, Run.status == "running", Run.attempts == attempt).values(**values)
+    )
+    if claimed.rowcount != 1:
+        return False
+    if status == "succeeded" and result is not None:
+        session.execute(delete(ResultItemRow).where(ResultItemRow.run_id == run_id))
+        for row in result_rows(result):
+            row.run_id = run_id
+            session.add(row)
+    session.flush()
+    return True
+
+
+def result_source_id(run: Run) -> str:
+    """The run whose stored results a run shows (the original, for a cache hit)."""
+    return run.cached_from_id or run.id
+
+
+SUMMARY_ITEM = "summary"
+
+
+def list_results(session: Session, run: Run) -> list[dict[str, Any]]:
+    """``[{"name", "type", "formats", "arrays"}]`` of a run; ``summary`` first when the run succeeded."""
+    from .export import formats_for
+
+    out = []
+    if run.status == "succeeded":
+        out.append({"name": SUMMARY_ITEM, "type": "table", "formats": ["json"], "arrays": []})
+    rows = session.scalars(
+        select(ResultItemRow).options(selectinload(ResultItemRow.arrays))
+        .where(ResultItemRow.run_id == result_source_id(run)).order_by(ResultItemRow.position)
+    ).all()
+    for row in rows:
+        shapes = {a.name: a.shape for a in row.arrays}
+        out.append({
+            "name": row.name,
+            "type": row.type,
+            "formats": formats_for(row.type, row.meta, shapes),
+            "arrays": [{"name": a.name, "dtype": a.dtype, "shape": a.shape} for a in row.arrays],
+        })
+    return out
+
+
+def load_item(session: Session, run: Run, name: str, arrays: list[str] | None = None) -> ResultItem:
+    """A stored result item with its arrays (only ``arrays`` if given); :class:`NotFound` if absent."""
+    if name == SUMMARY_ITEM:
+        if run.status != "succeeded":
+            raise NotFound(f"result {name}")
+        return ResultItem(name=SUMMARY_ITEM, type="table", meta={"summary": run.summary or {}, "rows": [flat_scalars(run.summary or {})]})
+    row = session.scalar(
+        select(ResultItemRow).where(ResultItemRow.run_id == result_source_id(run), ResultItemRow.name == name)
+    )
+    if row is None:
+        raise NotFound(f"result {name}")
+    stmt = select(ResultArrayRow).options(undefer(ResultArrayRow.data)).where(ResultArrayRow.item_id == row.id)
+    if arrays is not None:
+        stmt = stmt.where(ResultArrayRow.name.in_(arrays))
+    loaded = {a.name: npy_to_array(a.data) for a in session.scalars(stmt.order_by(ResultArrayRow.position))}
+    return ResultItem(name=row.name, type=row.type, arrays=loaded, meta=row.meta or {})
+
+
+# --------------------------------------------------------------------------
+# Lost runs (dead workers)
+# --------------------------------------------------------------------------
+def reap_lost_runs(session: Session, *, stale_after_s: float, max_attempts: int) -> list[tuple[str, int]]:
+    """Requeue or fail every ``running`` run whose heartbeat is older than ``stale_after_s``.
+
+    A lost run with attempts left goes back to ``queued`` with its attempt
+    number increased; one without (or with a pending cancel) ends ``failed``
+    (or ``cancelled``) with the reason. Returns ``[(run_id, attempt)]`` of
+    the requeued runs, to be enqueued after commit.
+    """
+    now = utcnow()
+    cutoff = now - timedelta(seconds=stale_after_s)
+    lost = session.execute(
+        select(Run.id, Run.attempts, Run.cancel_requested, Run.heartbeat_at, Run.worker)
+        .where(Run.status == "running", or_(Run.heartbeat_at < cutoff, Run.heartbeat_at.is_(None)))
+    ).all()
+    requeued = []
+    for run_id, attempts, cancel, heartbeat, worker in lost:
+        base = update(Run).where(Run.id == run_id, Run.status == "running", Run.attempts == attempts)
+        silent = f"worker {worker or '?'} stopped answering (no heartbeat for over {stale_after_s:g} s)"
+        if cancel:
+            values = dict(status="cancelled", finished_at=now, phase="cancelled", error=None)
+        elif attempts < max_attempts:
+            values = dict(status="queued", attempts=attempts + 1, progress=0.0,
+                          phase=f"requeued: {silent}", started_at=None, heartbeat_at=None, worker=None,
+                          queued_at=now)
+        else:
+            values = dict(status="failed", finished_at=now, phase="failed",
+                          error=f"{silent}; gave up after {attempts} attempts")
+        done = session.execute(base.values(revision=Run.revision + 1, updated_at=now, **values))
+        if done.rowcount == 1 and values["status"] == "queued":
+            requeued.append((run_id, attempts + 1))
+    session.flush()
+    return requeued

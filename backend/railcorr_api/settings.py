@@ -1,0 +1,120 @@
+"""Service configuration: one pydantic-settings class, read from ``RAILCORR_*``.
+
+Embedded defaults (no servers): SQLite and the Celery filesystem transport,
+both under ``data_dir``. A team deployment sets ``RAILCORR_DATABASE_URL``
+(``postgresql+psycopg://...``) and ``RAILCORR_BROKER_URL`` (``redis://...``).
+Every duration is in seconds (the unit is in each name).
+"""
+
+from __future__ import annotations
+
+from functools import lru_cache
+from pathlib import Path
+
+from pydantic import Field
+from pydantic_settings import BaseSettings, SettingsConfigDict
+
+
+class Settings(BaseSettings):
+    """Configuration of the API and the workers (environment prefix ``RAILCORR_``)."""
+
+    model_config = SettingsConfigDict(env_prefix="RAILCORR_", extra="ignore")
+
+    data_dir: Path = Field(
+        Path("data"),
+        description="Folder of the embedded database, broker files and local token.",
+    )
+    database_url: str | None = Field(
+        None,
+        description="SQLAlchemy URL; default sqlite:///DATA_DIR/railcorr.db. Team: postgresql+psycopg://user:pw@host/db.",
+    )
+    broker_url: str = Field(
+        "filesystem://",
+        description="Celery broker: 'filesystem://' (folders under DATA_DIR/broker) or redis://host:6379/0.",
+    )
+    result_backend: str | None = Field(
+        None,
+        description="Celery result backend; not needed (the database is the source of truth), so none by default.",
+    )
+    queue_name: str = Field("railcorr", description="Celery queue the runs are sent to.")
+    run_time_limit_s: float = Field(
+        3600.0, ge=1.0, le=86400.0, description="Soft time limit of one run, s; a run past it fails."
+    )
+    hard_time_limit_margin_s: float = Field(
+        60.0, ge=1.0, le=3600.0, description="The worker child is killed this long after the soft limit, s."
+    )
+    heartbeat_interval_s: float = Field(
+        5.0, ge=0.1, le=600.0, description="How often a running task writes its heartbeat, s."
+    )
+    stale_after_s: float = Field(
+        120.0,
+        ge=1.0,
+        le=86400.0,
+        description="A running run whose heartbeat is older than this is taken as lost (dead worker), s.",
+    )
+    reap_interval_s: float = Field(
+        10.0, ge=0.2, le=3600.0, description="How often the API and each worker look for lost runs, s."
+    )
+    max_attempts: int = Field(
+        3, ge=1, le=20, description="A lost run is requeued until it has had this many attempts, then failed."
+    )
+    progress_interval_s: float = Field(
+        0.5, ge=0.0, le=60.0, description="Progress is written to the database at most this often, s."
+    )
+    worker_concurrency: int = Field(1, ge=1, le=64, description="Studies one worker process runs at once.")
+    frontend_dir: Path | None = Field(
+        None, description="Folder of the dashboard (index.html); default: frontend/ of the source checkout."
+    )
+    study_runner: str = Field(
+        "railcorr.studies:run_study",
+        description="'module:function' the worker calls as run_study(study, progress=, should_stop=); tests swap it.",
+    )
+    auto_migrate: bool = Field(
+        True, description="Run 'alembic upgrade head' when the API starts (the team compose file runs a migrate step instead)."
+    )
+    reaper_in_api: bool = Field(
+        True, description="Whether the API process also looks for lost runs (a worker does at start and periodically)."
+    )
+
+    @property
+    def effective_database_url(self) -> str:
+        """The database URL, defaulting to SQLite in the data folder."""
+        if self.database_url:
+            return self.database_url
+        return f"sqlite:///{(self.data_dir / 'railcorr.db').resolve()}"
+
+    @property
+    def hard_time_limit_s(self) -> float:
+        """Time after which Celery kills the child running a task, s."""
+        return self.run_time_limit_s + self.hard_time_limit_margin_s
+
+    @property
+    def broker_transport_options(self) -> dict:
+        """Transport options: filesystem folders, or a Redis visibility timeout above the longest run."""
+        if self.broker_url.startswith("filesystem"):
+            base = (self.data_dir / "broker").resolve()
+            for sub in ("queue", "processed", "control"):
+                (base / sub).mkdir(parents=True, exist_ok=True)
+            # One folder both ways: the API and the worker share it on one machine.
+            return {
+                "data_folder_in": str(base / "queue"),
+                "data_folder_out": str(base / "queue"),
+                "processed_folder": str(base / "processed"),
+                "control_folder": str(base / "control"),
+                "store_processed": False,
+            }
+        # An unacknowledged message is redelivered after visibility_timeout; it
+        # must exceed the longest run, else a run still going is delivered twice.
+        return {"visibility_timeout": int(self.hard_time_limit_s + 600)}
+
+    def resolved_frontend_dir(self) -> Path:
+        """The dashboard folder to serve (may not exist; the app then serves a short note)."""
+        if self.frontend_dir is not None:
+            return self.frontend_dir
+        return Path(__file__).resolve().parents[2] / "frontend"
+
+
+@lru_cache(maxsize=1)
+def get_settings() -> Settings:
+    """The process-wide settings (read once from the environment)."""
+    return Settings()

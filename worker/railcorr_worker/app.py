@@ -1,0 +1,57 @@
+"""The Celery application of RailCorr (configured from ``RAILCORR_*`` settings).
+
+Importing this module is cheap and never imports the solver: the API process
+imports it to send messages; only the worker imports ``railcorr_worker.tasks``
+(and through it ``railcorr.studies``).
+
+Delivery guarantees: ``acks_late`` with prefetch 1, so a worker holds one
+message at a time and acknowledges it only after the run is stored. The
+database is the source of truth, not the broker: a task message is just
+``(run_id, attempt)``; a task whose run is no longer ``queued`` with that
+attempt does nothing, so duplicate or stale deliveries are harmless. A worker
+that dies leaves its run ``running`` with a stale heartbeat; the reaper (in
+every worker and in the API process) requeues it or fails it with a reason.
+"""
+
+from __future__ import annotations
+
+from celery import Celery
+
+from railcorr_api.settings import Settings, get_settings
+
+RUN_TASK = "railcorr.run"
+
+
+def make_app(settings: Settings | None = None) -> Celery:
+    """A Celery app for ``settings`` (default: from the environment)."""
+    settings = settings or get_settings()
+    app = Celery("railcorr", broker=settings.broker_url, include=["railcorr_worker.tasks"])
+    app.conf.update(
+        broker_transport_options=settings.broker_transport_options,
+        broker_connection_retry_on_startup=True,
+        result_backend=settings.result_backend,
+        task_ignore_result=settings.result_backend is None,
+        task_default_queue=settings.queue_name,
+        task_acks_late=True,
+        # A lost child is handled by the database reaper; redelivering its
+        # message as well would start the run twice.
+        task_reject_on_worker_lost=False,
+        worker_prefetch_multiplier=1,
+        task_soft_time_limit=settings.run_time_limit_s,
+        task_time_limit=settings.hard_time_limit_s,
+        worker_concurrency=settings.worker_concurrency,
+        task_serializer="json",
+        accept_content=["json"],
+        worker_hijack_root_logger=False,
+        worker_send_task_events=False,
+        timezone="UTC",
+    )
+    return app
+
+
+app = make_app()
+
+
+def enqueue(run_id: str, attempt: int) -> None:
+    """Send the message that makes a worker run attempt ``attempt`` of run ``run_id``."""
+    app.send_task(RUN_TASK, args=[run_id, attempt], queue=get_settings().queue_name)
