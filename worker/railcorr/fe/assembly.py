@@ -1,0 +1,206 @@
+"""Vectorised sparse assembly of K, M and C, with fixed dofs eliminated.
+
+A :class:`Structure` collects nodes, beam elements along x, discrete
+spring-dampers, rigid bodies and fixed dofs, then :meth:`Structure.assemble`
+builds COO triplets for every element stack at once and converts them to CSR
+(duplicates summed) on the free dofs. Global dof number = ``6 * node + local``
+with the local order ``(u, v, w, theta_x, theta_y, theta_z)``
+(:mod:`railcorr.fe.elements`).
+
+"Rigid" connections that cannot be eliminated because they act through a
+rigid offset (a fixed foot point couples several nodal dofs) are penalty
+springs of :data:`RIGID_PENALTY_N_PER_M`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.sparse as sp
+
+from .elements import DOF_PER_NODE, rigid_body_mass, spring_matrices, timoshenko_beam_matrices
+
+#: Penalty stiffness of a "rigid" point constraint, N/m: four orders of
+#: magnitude above the pad stiffnesses (1e8 N/m) and several times the axial
+#: stiffness EA/L of a 10 mm 54E1 element (1.5e11 N/m), so the constrained
+#: motion is negligible, yet small enough that K - sigma M still factors
+#: accurately in double precision. The modes it creates lie far above 20 kHz.
+RIGID_PENALTY_N_PER_M = 1.0e12
+
+
+@dataclass
+class BeamSection:
+    """Cross-section constants of a beam along x (SI units).
+
+    ``second_moment_y_m4`` is about the horizontal y axis (vertical bending),
+    ``second_moment_z_m4`` about the vertical z axis (lateral bending),
+    ``shear_area_y_m2`` / ``shear_area_z_m2`` carry lateral / vertical shear,
+    ``torsion_constant_m4`` is Saint-Venant's J. Heights are measured from the
+    section's centroid: ``top_m`` up to the top surface (railhead top, > 0),
+    ``bottom_m`` down to the bottom surface (foot, > 0 as a distance).
+    """
+
+    area_m2: float
+    second_moment_y_m4: float
+    second_moment_z_m4: float
+    torsion_constant_m4: float
+    shear_area_y_m2: float
+    shear_area_z_m2: float
+    top_m: float
+    bottom_m: float
+    width_bottom_m: float
+    source: str = ""
+
+    def as_dict(self) -> dict:
+        return {k: (float(v) if not isinstance(v, str) else v) for k, v in self.__dict__.items()}
+
+
+@dataclass
+class Material:
+    young_modulus_pa: float
+    poisson_ratio: float
+    density_kg_per_m3: float
+
+    @property
+    def shear_modulus_pa(self) -> float:
+        return self.young_modulus_pa / (2.0 * (1.0 + self.poisson_ratio))
+
+
+@dataclass
+class Structure:
+    """Builder of an FE model made of x-aligned beams, springs and rigid bodies."""
+
+    node_xyz: list = field(default_factory=list)
+    _beams: list = field(default_factory=list)
+    _springs: list = field(default_factory=list)
+    _bodies: list = field(default_factory=list)
+    _fixed: set = field(default_factory=set)
+
+    @property
+    def node_count(self) -> int:
+        return len(self.node_xyz)
+
+    def add_nodes(self, xyz_m) -> np.ndarray:
+        """Add nodes at ``xyz_m`` (n, 3) m; returns their ids."""
+        xyz = np.atleast_2d(np.asarray(xyz_m, float))
+        start = len(self.node_xyz)
+        self.node_xyz.extend(map(tuple, xyz))
+        return np.arange(start, start + len(xyz))
+
+    def add_beams(self, node_a, node_b, section: BeamSection, material: Material, lumped=False) -> None:
+        """Timoshenko beams between node pairs (both arrays (ne,)); nodes must share y and z."""
+        a = np.asarray(node_a, int)
+        b = np.asarray(node_b, int)
+        self._beams.append((a, b, section, material, lumped))
+
+    def add_springs(self, node_a, offset_a_m, node_b, offset_b_m, direction, stiffness_n_per_m, damping_ns_per_m=0.0):
+        """Discrete spring-dampers along global ``direction`` (0 x, 1 y, 2 z).
+
+        Between point A (rigid offset ``offset_a_m`` from ``node_a``) and point B
+        on ``node_b``; ``node_b = -1`` means ground. Arrays broadcast to (ns,).
+        """
+        node_a, node_b, direction, k, c = np.broadcast_arrays(
+            np.atleast_1d(np.asarray(node_a, int)), node_b, direction, stiffness_n_per_m, damping_ns_per_m
+        )
+        ns = node_a.size
+        oa = np.broadcast_to(np.asarray(offset_a_m, float), (ns, 3)).copy()
+        ob = np.broadcast_to(np.asarray(offset_b_m, float), (ns, 3)).copy()
+        self._springs.append((node_a.astype(int), oa, node_b.astype(int), ob, direction.astype(int), k.astype(float), c.astype(float)))
+
+    def add_rigid_bodies(self, node, mass_kg, inertia_kg_m2=(0.0, 0.0, 0.0)) -> None:
+        node = np.atleast_1d(np.asarray(node, int))
+        mass = np.broadcast_to(np.asarray(mass_kg, float), node.shape)
+        inertia = np.broadcast_to(np.asarray(inertia_kg_m2, float), (node.size, 3))
+        self._bodies.append((node, mass, inertia))
+
+    def fix(self, node, local_dofs) -> None:
+        """Fix (eliminate) the given local dofs (0..5) of the given nodes."""
+        for n in np.atleast_1d(node):
+            for d in np.atleast_1d(local_dofs):
+                self._fixed.add(int(n) * DOF_PER_NODE + int(d))
+
+    # ------------------------------------------------------------------
+    def assemble(self, rayleigh_alpha_per_s: float = 0.0, rayleigh_beta_s: float = 0.0):
+        """Assemble ``(K, M, C, free_dofs)``: CSR matrices on the free dofs.
+
+        ``free_dofs`` (n,) lists the global dof of each free index. Nodal dofs
+        that nothing stiffens and nothing loads with mass (e.g. unused
+        rotations of a body node) must be fixed by the caller. ``C`` holds the
+        discrete dampers plus the optional Rayleigh term ``alpha M + beta K``.
+        """
+        ndof = self.node_count * DOF_PER_NODE
+        rows, cols, kv, mv, cv = [], [], [], [], []
+        xyz = np.asarray(self.node_xyz, float)
+
+        def scatter(dofs, kmat, mmat, cmat):
+            ne, nd = dofs.shape
+            r = np.repeat(dofs, nd, axis=1).ravel()
+            c = np.tile(dofs, (1, nd)).ravel()
+            rows.append(r)
+            cols.append(c)
+            kv.append(kmat.reshape(-1) if kmat is not None else np.zeros(r.size))
+            mv.append(mmat.reshape(-1) if mmat is not None else np.zeros(r.size))
+            cv.append(cmat.reshape(-1) if cmat is not None else np.zeros(r.size))
+
+        for a, b, s, mat, lumped in self._beams:
+            if np.any(np.abs(xyz[a, 1:] - xyz[b, 1:]) > 1e-12):
+                raise ValueError("beam elements must lie along the x axis")
+            length = xyz[b, 0] - xyz[a, 0]
+            if np.any(length <= 0):
+                raise ValueError("beam elements need x_b > x_a")
+            K, M = timoshenko_beam_matrices(
+                length,
+                mat.young_modulus_pa,
+                mat.shear_modulus_pa,
+                mat.density_kg_per_m3,
+                s.area_m2,
+                s.second_moment_y_m4,
+                s.second_moment_z_m4,
+                s.torsion_constant_m4,
+                s.shear_area_y_m2,
+                s.shear_area_z_m2,
+                lumped=lumped,
+            )
+            dofs = np.concatenate([a[:, None] * 6 + np.arange(6), b[:, None] * 6 + np.arange(6)], axis=1)
+            scatter(dofs, K, M, None)
+
+        for na, oa, nb, ob, d, k, c in self._springs:
+            row = spring_matrices(d, oa, ob)
+            ground = nb < 0
+            dofs = np.concatenate([na[:, None] * 6 + np.arange(6), np.where(ground, 0, nb)[:, None] * 6 + np.arange(6)], axis=1)
+            row[ground, 6:] = 0.0  # the ground does not move
+            outer = row[:, :, None] * row[:, None, :]
+            scatter(dofs, k[:, None, None] * outer, None, c[:, None, None] * outer)
+
+        for node, mass, inertia in self._bodies:
+            Mb = rigid_body_mass(mass, inertia)
+            dofs = node[:, None] * 6 + np.arange(6)
+            scatter(dofs, None, Mb, None)
+
+        r = np.concatenate(rows) if rows else np.zeros(0, int)
+        c = np.concatenate(cols) if cols else np.zeros(0, int)
+        free_mask = np.ones(ndof, bool)
+        free_mask[list(self._fixed)] = False
+        free = np.flatnonzero(free_mask)
+        index = -np.ones(ndof, int)
+        index[free] = np.arange(free.size)
+        keep = (index[r] >= 0) & (index[c] >= 0)
+        ri, ci = index[r[keep]], index[c[keep]]
+        n = free.size
+
+        def build(values):
+            v = np.concatenate(values)[keep] if values else np.zeros(0)
+            mat = sp.coo_matrix((v, (ri, ci)), shape=(n, n)).tocsr()
+            mat.sum_duplicates()
+            mat.eliminate_zeros()
+            return mat
+
+        K, M, C = build(kv), build(mv), build(cv)
+        if rayleigh_alpha_per_s or rayleigh_beta_s:
+            C = (C + rayleigh_alpha_per_s * M + rayleigh_beta_s * K).tocsr()
+        # Symmetrise away round-off so eigsh sees exactly symmetric matrices.
+        K = ((K + K.T) * 0.5).tocsr()
+        M = ((M + M.T) * 0.5).tocsr()
+        C = ((C + C.T) * 0.5).tocsr()
+        return K, M, C, free

@@ -1,0 +1,199 @@
+"""The ``paper-track`` preset: a 54E1 rail on discretely supported sleepers.
+
+Paper section 2.1.1 and the physics brief section 2, in beam fidelity:
+
+* rail: 3D Timoshenko beam on its neutral axis (model z = 0), 54E1 section
+  (:func:`railcorr.fe.sections.rail_54e1_section`), elements of
+  ``element_length_m`` in the fine zone and ``coarse_element_length_m``
+  elsewhere; rail ends free;
+* fastening at every sleeper: the paper's 3 x 4 pattern under the foot
+  (3 columns along x, :data:`COLUMN_SPACING_M` apart, 4 rows across the foot
+  at the centres of four equal strips of the 140 mm foot), attached at the
+  foot bottom (z = -75.1 mm) through rigid offsets:
+
+  - vertical: a spring-damper at each of the 12 points to the sleeper,
+    ``pad_vertical_*`` / 12 each (the rows also give the roll stiffness);
+  - lateral: "rigid" (penalty) at each of the 3 columns, to ground;
+  - longitudinal, to ground, per ``longitudinal`` (values per fastening):
+    ``degraded`` the central column only, ``nominal`` all three columns, each
+    "rigid" column carrying ``rigid_column_stiffness_n_per_m`` (the local
+    foot/web compliance that a beam cannot represent; the paper's own
+    equivalence, section 3, physics brief "Rigid on a beam is not rigid on a
+    solid"), split over its 4 rows; ``type-I`` 1.5 kN/m, ``type-II``
+    125 MN/m and 5 kN s/m, custom: split over the 12 points; ``type-III``
+    rigid over the whole seat: a penalty on the foot axial motion at every
+    rail node within the seat (this also locks the section rotation theta_y
+    there, which is what a rigid seat does);
+
+* sleepers: rigid bodies (half sleeper per rail) with vertical translation
+  and pitch (rotation about y), on two ballast spring-dampers
+  (``ballast_*`` / 2 each, :data:`BALLAST_LEVER_M` either side of the sleeper
+  centre line); the sleeper's longitudinal and lateral motion and its roll
+  are held (fixed), i.e. the ballast is taken as rigid in those directions.
+
+Read-out (ODS) positions: position ``k`` (1..20) at ``O + k * s`` on the
+railhead, with ``s`` = :data:`POSITION_SPACING_M` (0.3 m), so position 2 is
+0.6 m from O (paper 2.2; Fig. 3f is withheld, the spacing is an assumption).
+O is the mid-span nearest to where the 20 positions are centred on the
+track. Every choice and source is listed in docs/parameters.md.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..fe.assembly import RIGID_PENALTY_N_PER_M, Material, Structure
+from ..fe.model import FEModel
+from ..fe.sections import rail_54e1_section
+from ..schema import TRACK_POSITION_COUNT, CustomLongitudinalConstraint, TrackModel
+from .common import add_rail, finish_model
+from .mesh import graded_nodes
+
+#: Distance between the three fastening columns, m: the columns span 0.14 m,
+#: i.e. a rail seat (pad) about 0.15-0.18 m long, typical of concrete-sleeper
+#: pads (e.g. 148-180 mm); the paper gives no dimension.
+COLUMN_SPACING_M = 0.07
+#: Lateral positions of the 4 rows across the 140 mm foot, m (centres of four
+#: equal strips).
+ROW_Y_M = np.array([-0.0525, -0.0175, 0.0175, 0.0525])
+#: Spacing of the ODS read-out positions, m (assumption, see module docstring).
+POSITION_SPACING_M = 0.3
+#: Ballast springs sit this far either side of the sleeper centre line, m
+#: (the middle of each half of a ~0.25-0.3 m wide sleeper base).
+BALLAST_LEVER_M = 0.1
+#: Half-sleeper base width along x and depth, m, for its pitch inertia
+#: m (b^2 + d^2) / 12 (monoblock B70-like sleeper; estimate).
+SLEEPER_WIDTH_M = 0.25
+SLEEPER_DEPTH_M = 0.2
+#: Margin of the fine zone around O and the last read-out position, m.
+FINE_MARGIN_M = 0.3
+
+TYPE_I = CustomLongitudinalConstraint(stiffness_n_per_m=1.5e3, damping_ns_per_m=0.0)
+TYPE_II = CustomLongitudinalConstraint(stiffness_n_per_m=125e6, damping_ns_per_m=5e3)
+
+
+def layout(spec: TrackModel) -> dict:
+    """Sleeper, origin and read-out positions (m) of a track spec."""
+    length = spec.span_count * spec.sleeper_spacing_m + 2 * spec.rail_overhang_m
+    sleepers = spec.rail_overhang_m + spec.sleeper_spacing_m * np.arange(spec.span_count + 1)
+    n = TRACK_POSITION_COUNT
+    spacing = min(POSITION_SPACING_M, 0.9 * length / (n + 1))
+    target = 0.5 * length - 0.5 * (n + 1) * spacing
+    mids = sleepers[:-1] + 0.5 * spec.sleeper_spacing_m
+    origin = float(mids[np.argmin(np.abs(mids - target))])
+    positions = origin + spacing * np.arange(1, n + 1)
+    fine = (max(0.0, origin - FINE_MARGIN_M), min(length, positions[-1] + FINE_MARGIN_M))
+    return dict(length_m=length, sleepers_m=sleepers, origin_m=origin, positions_m=positions, fine_zone_m=fine, position_spacing_m=spacing)
+
+
+def build_track(spec: TrackModel) -> FEModel:
+    """Assemble the ``paper-track`` model for ``spec`` (see module docstring)."""
+    lay = layout(spec)
+    length = lay["length_m"]
+    sleepers = lay["sleepers_m"]
+    offsets = np.array([-COLUMN_SPACING_M, 0.0, COLUMN_SPACING_M])
+    columns = np.clip(sleepers[:, None] + offsets[None, :], 0.0, length)  # (ns, 3)
+    zones = [(0.0, length, spec.coarse_element_length_m), (*lay["fine_zone_m"], spec.element_length_m)]
+    required = np.concatenate([columns.ravel(), lay["positions_m"], [lay["origin_m"]]])
+    x = graded_nodes(0.0, length, required, zones)
+
+    material = Material(spec.young_modulus_pa, spec.poisson_ratio, spec.density_kg_per_m3)
+    section = rail_54e1_section(spec.poisson_ratio)
+    s = Structure()
+    rail = add_rail(s, x, section, material)
+    foot = -section.bottom_m
+
+    def rail_node_at(xq):
+        idx = np.searchsorted(x, xq)
+        idx = np.clip(idx, 0, x.size - 1)
+        left = np.clip(idx - 1, 0, x.size - 1)
+        idx = np.where(np.abs(x[left] - xq) < np.abs(x[idx] - xq), left, idx)
+        return rail[idx]
+
+    col_nodes = rail_node_at(columns.ravel()).reshape(columns.shape)  # (ns, 3)
+    nsl = sleepers.size
+    sl_nodes = s.add_nodes(np.column_stack([sleepers, np.zeros(nsl), np.full(nsl, foot)]))
+    pitch_inertia = spec.sleeper_mass_kg * (SLEEPER_WIDTH_M**2 + SLEEPER_DEPTH_M**2) / 12.0
+    s.add_rigid_bodies(sl_nodes, spec.sleeper_mass_kg, (0.0, pitch_inertia, 0.0))
+    s.fix(sl_nodes, [0, 1, 3, 5])  # sleeper keeps w and theta_y
+
+    # Vertical pad: 12 spring-dampers per fastening, rail foot point -> sleeper top point.
+    na = np.repeat(col_nodes.ravel(), ROW_Y_M.size)
+    ys = np.tile(ROW_Y_M, col_nodes.size)
+    nb = np.repeat(np.repeat(sl_nodes, 3), ROW_Y_M.size)
+    dx_sleeper = np.repeat((columns - sleepers[:, None]).ravel(), ROW_Y_M.size)
+    per_point = 1.0 / (3 * ROW_Y_M.size)
+    s.add_springs(
+        na,
+        np.column_stack([np.zeros_like(ys), ys, np.full_like(ys, foot)]),
+        nb,
+        np.column_stack([dx_sleeper, ys, np.zeros_like(ys)]),
+        2,
+        spec.pad_vertical_stiffness_n_per_m * per_point,
+        spec.pad_vertical_damping_ns_per_m * per_point,
+    )
+    # Ballast: two vertical spring-dampers per sleeper to ground.
+    lever = np.array([-BALLAST_LEVER_M, BALLAST_LEVER_M])
+    s.add_springs(
+        np.repeat(sl_nodes, 2),
+        np.column_stack([np.tile(lever, nsl), np.zeros(2 * nsl), np.zeros(2 * nsl)]),
+        -1,
+        np.zeros(3),
+        2,
+        spec.ballast_stiffness_n_per_m / 2,
+        spec.ballast_damping_ns_per_m / 2,
+    )
+    # Lateral: rigid at every column, foot centre, to ground.
+    s.add_springs(col_nodes.ravel(), (0.0, 0.0, foot), -1, np.zeros(3), 1, RIGID_PENALTY_N_PER_M)
+
+    # Longitudinal constraint.
+    lon = spec.longitudinal
+    lon_desc: dict = {}
+    if lon in ("degraded", "nominal"):
+        cols = col_nodes[:, 1:2] if lon == "degraded" else col_nodes
+        nodes = np.repeat(cols.ravel(), ROW_Y_M.size)
+        ys = np.tile(ROW_Y_M, cols.size)
+        k = spec.rigid_column_stiffness_n_per_m / ROW_Y_M.size
+        s.add_springs(nodes, np.column_stack([np.zeros_like(ys), ys, np.full_like(ys, foot)]), -1, np.zeros(3), 0, k)
+        lon_desc = dict(kind=lon, columns=int(cols.shape[1]), stiffness_per_column_n_per_m=spec.rigid_column_stiffness_n_per_m)
+    elif lon == "type-III":
+        inside = np.zeros(x.size, bool)
+        for xs in sleepers:
+            inside |= (x >= xs - COLUMN_SPACING_M - 1e-9) & (x <= xs + COLUMN_SPACING_M + 1e-9)
+        s.add_springs(rail[inside], (0.0, 0.0, foot), -1, np.zeros(3), 0, RIGID_PENALTY_N_PER_M)
+        lon_desc = dict(kind=lon, rigid_nodes_per_seat=float(inside.sum() / nsl), penalty_n_per_m=RIGID_PENALTY_N_PER_M)
+    else:
+        custom = {"type-I": TYPE_I, "type-II": TYPE_II}.get(lon, lon) if isinstance(lon, str) else lon
+        nodes = np.repeat(col_nodes.ravel(), ROW_Y_M.size)
+        ys = np.tile(ROW_Y_M, col_nodes.size)
+        s.add_springs(
+            nodes,
+            np.column_stack([np.zeros_like(ys), ys, np.full_like(ys, foot)]),
+            -1,
+            np.zeros(3),
+            0,
+            custom.stiffness_n_per_m * per_point,
+            custom.damping_ns_per_m * per_point,
+        )
+        lon_desc = dict(
+            kind=lon if isinstance(lon, str) else "custom",
+            stiffness_per_fastening_n_per_m=custom.stiffness_n_per_m,
+            damping_per_fastening_ns_per_m=custom.damping_ns_per_m,
+        )
+
+    info = dict(
+        preset="paper-track",
+        rail_length_m=float(length),
+        sleeper_count=int(nsl),
+        sleepers_m=[float(v) for v in sleepers],
+        fastening_column_spacing_m=COLUMN_SPACING_M,
+        fastening_rows_y_m=[float(v) for v in ROW_Y_M],
+        position_spacing_m=float(lay["position_spacing_m"]),
+        longitudinal=lon_desc,
+        material=dict(young_modulus_pa=spec.young_modulus_pa, poisson_ratio=spec.poisson_ratio, density_kg_per_m3=spec.density_kg_per_m3),
+        sleeper=dict(mass_kg=spec.sleeper_mass_kg, pitch_inertia_kg_m2=pitch_inertia, dofs=["w", "theta_y"]),
+        sources="docs/parameters.md",
+    )
+    return finish_model(
+        "paper-track", s, rail, x, section, spec.loss_factor, lay["positions_m"], lay["fine_zone_m"], lay["origin_m"], info
+    )

@@ -1,0 +1,1 @@
+"""Solvers working on an assembled :class:`railcorr.fe.model.FEModel`."""

@@ -1,0 +1,219 @@
+"""Modal analysis: every undamped mode up to ``fmax_hz``, with family labels.
+
+Method (physics brief section 5): the generalised problem ``K phi = lambda M phi``
+(lambda = omega^2, rad^2/s^2) is solved by ARPACK Lanczos in shift-invert mode
+(:func:`scipy.sparse.linalg.eigsh` with ``sigma``), with our own sparse LU of
+``K - sigma M`` passed as ``OPinv``. Many modes are found by *spectrum
+slicing*: each slice asks for the ``modes_per_slice`` eigenvalues nearest a
+shift; all eigenvalues inside the disc they span are certainly found, so
+the slice certifies an interval and the next shift is placed just above it.
+The first shift is slightly negative so that a free-free structure's
+singular K does not stop the factorisation; rigid-body modes (frequency
+below :data:`RIGID_BODY_HZ`) are dropped. Duplicates at slice boundaries
+are removed by frequency and mass-weighted MAC.
+
+The count is checked with Sylvester's law of inertia (a Sturm sequence
+count): the number of negative pivots of an LDL^T factorisation of
+``K - lambda_max M`` equals the number of eigenvalues below ``lambda_max``.
+The LDL^T is SuperLU with diagonal pivoting in symmetric mode.
+
+ARPACK gets a fixed start vector, so results are reproducible.
+"""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+import scipy.linalg as sla
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from ..fe.model import FAMILY_NAMES
+
+#: Modes below this frequency are rigid-body modes of a free structure, Hz.
+#: The softest real mode of the presets (the type-1 rig rail bouncing on its
+#: styrofoam blocks) is well above 1 Hz.
+RIGID_BODY_HZ = 0.5
+#: Below this size the dense solver is used (cheaper than ARPACK).
+DENSE_LIMIT = 600
+
+
+@dataclass
+class ModalResult:
+    """Undamped modes, ascending, rigid-body modes dropped.
+
+    ``frequency_hz`` (m,); ``shapes`` (n, m) mass-normalised
+    (``shapes.T @ M @ shapes = I``); ``families`` the label of the largest
+    kinetic-energy fraction; ``energy_fractions`` (m, 5) kinetic energy per
+    family in the order of :data:`railcorr.fe.model.FAMILY_NAMES`, rows summing
+    to 1. ``count_check`` reports the Sturm count (eigenvalues below
+    ``fmax_hz`` including rigid-body ones) against the number found.
+    """
+
+    frequency_hz: np.ndarray
+    shapes: np.ndarray
+    families: list
+    energy_fractions: np.ndarray
+    count_check: dict = field(default_factory=dict)
+    rigid_body_count: int = 0
+
+    @property
+    def omega_rad_per_s(self) -> np.ndarray:
+        return 2.0 * np.pi * self.frequency_hz
+
+    def family_counts(self) -> dict[str, int]:
+        return {name: int(sum(f == name for f in self.families)) for name in FAMILY_NAMES}
+
+
+def energy_fractions(M: sp.spmatrix, shapes: np.ndarray, dof_family: np.ndarray) -> np.ndarray:
+    """Kinetic energy fraction per family for each mode, (m, 5).
+
+    Per dof ``phi_i (M phi)_i``: exact per family when M has no coupling
+    between families (true for the presets, see railcorr.fe.model). Tiny
+    negative values from consistent-mass coupling inside a family cancel in
+    the family sum; the rows are clipped at 0 and renormalised.
+    """
+    Mphi = M @ shapes
+    per_dof = shapes * Mphi
+    out = np.zeros((shapes.shape[1], len(FAMILY_NAMES)))
+    for code in range(len(FAMILY_NAMES)):
+        mask = dof_family == code
+        if mask.any():
+            out[:, code] = per_dof[mask].sum(axis=0)
+    out = np.clip(out, 0.0, None)
+    total = out.sum(axis=1, keepdims=True)
+    total[total == 0] = 1.0
+    return out / total
+
+
+def sturm_count(K: sp.spmatrix, M: sp.spmatrix, lam: float) -> int:
+    """Number of eigenvalues of (K, M) below ``lam`` (rad^2/s^2) by Sylvester's inertia.
+
+    SuperLU in symmetric mode with a zero pivot threshold takes diagonal
+    pivots (symmetric permutation), so ``U`` = D L^T and the number of negative
+    diagonal entries of U equals the number of negative eigenvalues of
+    K - lam M (M positive definite).
+    """
+    A = (K - lam * M).tocsc()
+    lu = spla.splu(A, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0, options=dict(SymmetricMode=True))
+    if not (np.array_equal(lu.perm_r, lu.perm_c)):
+        raise RuntimeError("SuperLU did not pivot symmetrically; Sturm count unavailable")
+    return int(np.sum(lu.U.diagonal() < 0))
+
+
+def _mass_normalise(M, vecs):
+    norms = np.sqrt(np.einsum("ij,ij->j", vecs, M @ vecs))
+    return vecs / norms
+
+
+def _dense_modes(K, M, lam_max):
+    Kd = K.toarray()
+    Md = M.toarray()
+    vals, vecs = sla.eigh(Kd, Md)
+    keep = vals <= lam_max
+    return vals[keep], vecs[:, keep], dict(method="dense", sturm=int(keep.sum()), found=int(keep.sum()), ok=True)
+
+
+def _sliced_modes(K, M, lam_max, modes_per_slice, progress):
+    n = K.shape[0]
+    k = int(min(modes_per_slice, n - 2))
+    rng = np.random.default_rng(12345)
+    v0 = rng.standard_normal(n)
+    # Shift scale: the lowest slice starts a little below zero so that a
+    # singular K (free-free) still factors; 1 Hz^2 is far below any mode
+    # that matters and far above round-off of the rigid-body eigenvalues.
+    sigma = -((2 * np.pi * 1.0) ** 2)
+    covered = -np.inf  # every eigenvalue <= covered has been found
+    vals_all, vecs_all = [], []
+    width = None
+    slices = 0
+    while covered < lam_max:
+        A = (K - sigma * M).tocsc()
+        lu = spla.splu(A)
+        op = spla.LinearOperator((n, n), matvec=lu.solve, dtype=float)
+        vals, vecs = spla.eigsh(K, k=k, M=M, sigma=sigma, which="LM", OPinv=op, v0=v0, tol=1e-10)
+        order = np.argsort(vals)
+        vals, vecs = vals[order], vecs[:, order]
+        slices += 1
+        radius = np.max(np.abs(vals - sigma))
+        low = sigma - radius
+        if low > covered and np.isfinite(covered):
+            # The disc does not reach down to what is already certified:
+            # eigenvalues in between could be missing. Move the shift down.
+            sigma = covered + 0.5 * (sigma - covered)
+            continue
+        upper = sigma + radius
+        take = (vals > covered) & (vals <= upper)
+        vals_all.append(vals[take])
+        vecs_all.append(vecs[:, take])
+        covered = upper * (1 - 1e-12) if upper > 0 else upper
+        width = 2 * radius
+        # Next shift: inside the uncovered range, so that its disc overlaps
+        # the certified interval (half a slice width above it).
+        sigma = covered + 0.45 * width
+        if progress is not None:
+            progress(min(1.0, max(covered, 0.0) / lam_max), "modal analysis")
+        if slices > 500:
+            raise RuntimeError("spectrum slicing did not converge")
+    vals = np.concatenate(vals_all)
+    vecs = np.concatenate(vecs_all, axis=1)
+    order = np.argsort(vals)
+    vals, vecs = vals[order], vecs[:, order]
+    vals, vecs = _dedupe(M, vals, vecs)
+    keep = vals <= lam_max
+    vals, vecs = vals[keep], vecs[:, keep]
+    try:
+        sturm = sturm_count(K, M, lam_max)
+    except Exception as exc:  # pragma: no cover - the check is advisory
+        sturm = None
+        warnings.warn(f"Sturm count failed: {exc}")
+    check = dict(method="shift-invert Lanczos, spectrum slicing", slices=slices, sturm=sturm, found=int(vals.size))
+    check["ok"] = sturm is None or sturm == vals.size
+    if not check["ok"]:
+        warnings.warn(f"modal analysis found {vals.size} modes below fmax, Sturm count says {sturm}")
+    return vals, vecs, check
+
+
+def _dedupe(M, vals, vecs, rel_tol=1e-7, mac_limit=0.9):
+    """Drop a mode that repeats the previous kept one (same frequency, MAC > limit)."""
+    keep = np.ones(vals.size, bool)
+    Mv = M @ vecs
+    for i in range(1, vals.size):
+        for j in range(i - 1, -1, -1):
+            if abs(vals[i] - vals[j]) > rel_tol * max(abs(vals[i]), 1.0):
+                break
+            if not keep[j]:
+                continue
+            mac = (vecs[:, j] @ Mv[:, i]) ** 2 / ((vecs[:, j] @ Mv[:, j]) * (vecs[:, i] @ Mv[:, i]))
+            if mac > mac_limit:
+                keep[i] = False
+                break
+    return vals[keep], vecs[:, keep]
+
+
+def solve_modes(K, M, fmax_hz: float, modes_per_slice: int = 80, progress=None):
+    """Eigenpairs ``(lambda, phi)`` of (K, M) with lambda <= (2 pi fmax)^2, all of them."""
+    lam_max = (2 * np.pi * fmax_hz) ** 2
+    if K.shape[0] <= DENSE_LIMIT:
+        return _dense_modes(K, M, lam_max)
+    return _sliced_modes(K, M, lam_max, modes_per_slice, progress)
+
+
+def modal_analysis(model, fmax_hz: float, progress: Callable[[float, str], None] | None = None, modes_per_slice: int = 80) -> ModalResult:
+    """All modes of ``model`` (an :class:`FEModel`) up to ``fmax_hz`` (Hz)."""
+    vals, vecs, check = solve_modes(model.K, model.M, fmax_hz, modes_per_slice, progress)
+    freq = np.sqrt(np.clip(vals, 0.0, None)) / (2 * np.pi)
+    rigid = freq < RIGID_BODY_HZ
+    freq, vecs = freq[~rigid], vecs[:, ~rigid]
+    vecs = _mass_normalise(model.M, vecs)
+    # A fixed sign convention: the largest component of each shape positive.
+    big = np.argmax(np.abs(vecs), axis=0)
+    vecs = vecs * np.sign(vecs[big, np.arange(vecs.shape[1])])
+    fractions = energy_fractions(model.M, vecs, model.dof_family)
+    families = [FAMILY_NAMES[i] for i in np.argmax(fractions, axis=1)] if fractions.size else []
+    if progress is not None:
+        progress(1.0, "modal analysis")
+    return ModalResult(freq, vecs, families, fractions, check, int(rigid.sum()))

@@ -1,0 +1,69 @@
+"""The ``modal`` study: every mode of a preset up to ``fmax_hz``, labelled by family."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from ..fe.model import FAMILY_NAMES
+from ..results import ResultItem, StudyResult
+from . import Progress, ShouldStop, check_stop, scaled
+
+
+def modes_item(model, modal, name: str = "modes") -> ResultItem:
+    """A ``modes`` ResultItem: railhead shapes (x, y, z) at the model's read-out positions.
+
+    ``shapes`` (nm, np, 3) in m per unit modal coordinate (mass-normalised
+    modes, so m / sqrt(kg)); ``energy_fractions`` (nm, 5) in the order of
+    ``meta["energy_components"]``.
+    """
+    shapes = np.stack([model.readout_operator(d) @ modal.shapes for d in ("x", "y", "z")], axis=-1)  # (np, nm, 3)
+    return ResultItem(
+        name=name,
+        type="modes",
+        arrays={
+            "frequency_hz": modal.frequency_hz,
+            "energy_fractions": modal.energy_fractions,
+            "positions_m": model.positions_m,
+            "shapes": np.transpose(shapes, (1, 0, 2)),
+        },
+        meta={
+            "axis": "frequency_hz",
+            "energy_components": list(FAMILY_NAMES),
+            "families": list(modal.families),
+            "description": "Mass-normalised mode shapes on the railhead top at the read-out positions (x, y, z), m/sqrt(kg).",
+            "count_check": modal.count_check,
+        },
+    )
+
+
+def mode_summary(modal) -> list[dict[str, Any]]:
+    return [
+        {
+            "frequency_hz": round(float(f), 3),
+            "family": fam,
+            "energy_fractions": {n: round(float(v), 4) for n, v in zip(FAMILY_NAMES, row)},
+        }
+        for f, fam, row in zip(modal.frequency_hz, modal.families, modal.energy_fractions)
+    ]
+
+
+def run(study: Any, progress: Progress, should_stop: ShouldStop) -> StudyResult:
+    from ..models import build_model
+    from ..solvers.modal import modal_analysis
+
+    progress(0.0, "assembling")
+    model = build_model(study.model)
+    check_stop(should_stop)
+    modal = modal_analysis(model, study.fmax_hz, progress=scaled(progress, 0.1, 0.95))
+    check_stop(should_stop)
+    summary = {
+        "model": model.summary_info(),
+        "fmax_hz": study.fmax_hz,
+        "modes": mode_summary(modal),
+        "mode_count": int(modal.frequency_hz.size),
+        "family_counts": modal.family_counts(),
+        "count_check": modal.count_check,
+    }
+    return StudyResult(summary=summary, items=[modes_item(model, modal)])
