@@ -9,7 +9,7 @@
 // dotted path the server puts in a 422 ({"field": "model.constraint"}), so a
 // server message lands next to the input it is about.
 
-import { h, newId, fmt } from "./util.js";
+import { h, newId, fmt, nameUnit } from "./util.js";
 
 const CUSTOM = "__custom__";
 
@@ -47,9 +47,17 @@ export function unitOf(description) {
   return unit.replace(/\^2/g, "²").replace(/\^3/g, "³");
 }
 
+/**
+ * The label of a field: its property name without the unit suffix
+ * ("rail_length_m" -> "Rail length"; the unit is shown beside it), else the
+ * schema title when it reads as words (pydantic's class titles do not).
+ */
 function titleOf(schema, name) {
-  if (schema.title) return schema.title;
-  return String(name || "").replace(/_/g, " ").replace(/^./, (c) => c.toUpperCase());
+  const cap = (t) => t.replace(/^./, (c) => c.toUpperCase());
+  if (name && /^[a-z][a-z0-9_]*$/.test(name)) return cap(nameUnit(name).label);
+  if (schema.title && /\s/.test(schema.title)) return schema.title;
+  if (name) return cap(String(name).replace(/_/g, " "));
+  return schema.title ? schema.title.replace(/([a-z])([A-Z])/g, "$1 $2") : "";
 }
 
 function defaultText(value) {
@@ -97,7 +105,7 @@ class NumberWidget extends Widget {
     this.schema = schema;
     this.required = required && schema.default === undefined;
     this.integer = schema.type === "integer";
-    this.unit = unitOf(schema.description);
+    this.unit = unitOf(schema.description) || nameUnit(name || "").unit;
     const id = newId("in");
     const value = initial !== undefined ? initial : schema.default;
     this.input = h("input", {
@@ -351,6 +359,7 @@ class EnumOrCustomWidget extends Widget {
   constructor(form, path, schema, name, initial, root, enumSchema, objectSchema) {
     super(form, path);
     this.root = root;
+    this.name = name;
     this.objectSchema = objectSchema;
     const value = initial !== undefined ? initial : schema.default;
     const isCustom = value && typeof value === "object";
@@ -370,7 +379,7 @@ class EnumOrCustomWidget extends Widget {
   }
   toggle(custom, initial) {
     if (custom && !this.custom) {
-      this.custom = new ObjectWidget(this.form, this.path, this.objectSchema, "Custom " + (this.objectSchema.title || ""), initial);
+      this.custom = new ObjectWidget(this.form, this.path, this.objectSchema, `Custom ${titleOf({}, this.name).toLowerCase()}`, initial);
       this.custom.el.classList.add("nested");
       this.customHolder.replaceChildren(this.custom.el);
     } else if (!custom && this.custom) {
@@ -444,6 +453,7 @@ class ListWidget extends Widget {
     super(form, path);
     this.schema = schema;
     this.itemSchema = schema.items || {};
+    this.name = name;
     this.items = [];
     this.list = h("ol.list-items");
     const values = Array.isArray(initial) ? initial : Array.isArray(schema.default) ? schema.default : [];
@@ -461,7 +471,8 @@ class ListWidget extends Widget {
   }
   add(value, focus = false) {
     const index = this.items.length;
-    const widget = build(this.form, `${this.path}.${index}`, this.itemSchema, `${index + 1}`, value, true);
+    const singular = titleOf(this.schema, this.name).replace(/s$/, "");
+    const widget = build(this.form, `${this.path}.${index}`, this.itemSchema, `${singular} ${index + 1}`, value, true);
     const remove = h("button.icon", { type: "button", "aria-label": `Remove item ${index + 1}`, title: "Remove" }, "×");
     const li = h("li", {}, widget.el, remove);
     const entry = { widget, li };

@@ -28,7 +28,18 @@ export async function render(view, ctx) {
   let shownResultsFor = null;
   let timer = null;
 
-  function update(next) {
+  // Two streams deliver the same changes, one possibly behind the other: an
+  // event older than what is shown (same attempt, less far along) is dropped.
+  const rank = (r) => [r.attempts ?? 1, FINAL_STATES.has(r.status) ? 2 : r.status === "running" ? 1 : 0, r.progress ?? 0];
+  function isStale(next) {
+    const a = rank(next);
+    const b = rank(run);
+    for (let i = 0; i < 3; i++) if (a[i] !== b[i]) return a[i] < b[i];
+    return false;
+  }
+  let generation = 0;
+  function update(next, force = false) {
+    if (!force && next !== run && isStale(next)) return;
     run = next;
     head.replaceChildren(
       h("div", {}, h("h1", {}, `${KIND_LABELS[run.kind] || run.kind} `, h("span.muted", {}, shortId(run.id))), h("div.muted.small", {}, run.id)),
@@ -47,20 +58,23 @@ export async function render(view, ctx) {
     ];
     if (run.sweep_id) rows.push(["Sweep", h("a", { href: `#/sweeps/${run.sweep_id}` }, shortId(run.sweep_id))]);
     meta.replaceChildren(h("h2", {}, "Run"), h("dl.kv", {}, ...rows.flatMap(([k, v]) => [h("dt", {}, k), h("dd", { dataset: { key: k.toLowerCase().replace(/ /g, "-") } }, v)])),
-      run.error ? h("div.form-error", { role: "alert" }, `Error: ${run.error}`) : null);
+      ...(run.error ? [h("div.form-error", { role: "alert" }, `Error: ${run.error}`)] : []));
     specPre.textContent = JSON.stringify(run.spec, null, 2);
     if (run.status === "succeeded" && shownResultsFor !== run.attempts) {
       shownResultsFor = run.attempts;
       loadResults();
     } else if (run.status !== "succeeded") {
       shownResultsFor = null;
+      generation += 1;
       results.replaceChildren(h("p.muted", {}, FINAL_STATES.has(run.status) ? `No results: the run ${run.status}.` : "Results appear here when the run has finished."));
     }
   }
 
   async function loadResults() {
+    const mine = ++generation;
     results.replaceChildren(h("h2", {}, "Results"), h("p.muted.loading", {}, "Loading results…"));
     const list = await api(`/runs/${run.id}/results`);
+    if (mine !== generation) return;
     const sorted = [...list].sort((a, b) => (a.name === "summary") - (b.name === "summary") || TYPE_ORDER.indexOf(a.type) - TYPE_ORDER.indexOf(b.type));
     results.querySelector(".loading")?.remove();
     const downloads = h("div.table-scroll", {}, h("table.data.downloads", {}, h("caption", {}, "Downloads"),
@@ -71,6 +85,7 @@ export async function render(view, ctx) {
       results.append(card);
       try {
         const item = await api(`/runs/${run.id}/results/${encodeURIComponent(entry.name)}`, { query: { format: "json" } });
+        if (mine !== generation) return;
         renderItem(card, item, { run });
         // npy is one array per file: one link per array.
         const cell = downloads.querySelector(`td.formats[data-item="${CSS.escape(entry.name)}"]`);
@@ -82,11 +97,11 @@ export async function render(view, ctx) {
     results.append(h("section.card", {}, downloads));
   }
 
-  update(run);
+  update(run, true);
   const close = FINAL_STATES.has(run.status) ? () => {} : subscribe(`/runs/${run.id}/events`, (r) => r.id === run.id && update(r));
   // The run stream ends at a final state; a retry starts a new attempt, so the
   // team stream picks that up.
-  const closeTeam = subscribe("/events", (r) => r.id === run.id && (r.status !== run.status || r.progress !== run.progress || r.attempts !== run.attempts) && update(r));
+  const closeTeam = subscribe("/events", (r) => r.id === run.id && update(r));
   timer = setInterval(() => {
     if (run.status === "running") {
       const dd = meta.querySelector('dd[data-key="elapsed"]');
