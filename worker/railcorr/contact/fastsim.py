@@ -44,23 +44,38 @@ from .kalker import kalker_coefficients
 
 @numba.njit(cache=True)
 def fastsim_kernel(a_m, b_m, normal_n, mu, xi, eta, phi_per_m, speed_m_per_s, g_pa, c11, c22, c23,
-                   px, py, pz, sx, sy, cell_x, cell_y, cell_area):
+                   px, py, pz, sx, sy, cell_x, cell_y, cell_area, release, density):
     """FASTSIM on an ``(ny, nx)`` grid given by the shapes of the output arrays.
 
     Writes per cell (strip j across y, cell i from the leading edge):
     tractions ``px, py, pz`` (Pa), slip velocities ``sx, sy`` (m/s), the cell
     centre ``cell_x, cell_y`` (m, patch frame) and the strip's cell area
-    ``cell_area[j]`` (m^2). Returns ``(Fx, Fy, frictional_power_w)`` with the
-    forces on the wheel (N) and the integrated frictional power (W).
+    ``cell_area[j]`` (m^2), the frictional power density ``density[j, i]``
+    (W/m^2; see below) and ``release[j]`` (J/m^2): the elastic energy
+    ``L |p|^2 / 2`` still held by the bristles at the last cell centre, which
+    the rail surface gives up by slip between it and the trailing edge, where
+    the pressure vanishes. Returns ``(Fx, Fy, frictional_power_w)`` with the
+    forces on the wheel (N) and the integrated frictional power (W), release
+    included, so that in steady rolling the power equals ``-F . (xi, eta) V``
+    (the simplified theory's energy identity) up to the grid error.
+
+    The power density of a cell is ``-p_mean . s`` with ``p_mean`` the mean
+    of the tractions entering and leaving the step: with it the discrete sum
+    telescopes (``sum p_mean . (p_i - p_{i-1}) = (p_last^2 - 0) / 2``) and the
+    energy identity holds on any grid; the cell-centre product ``-p . s``
+    would lose ``L/2 sum |dp|^2``, a large error at small creepage where
+    nearly all the dissipation is the sudden release near the trailing edge.
     """
     ny, nx = px.shape
     if normal_n <= 0.0 or a_m <= 0.0 or b_m <= 0.0:
         for j in range(ny):
             cell_area[j] = 0.0
+            release[j] = 0.0
             for i in range(nx):
                 px[j, i] = 0.0
                 py[j, i] = 0.0
                 pz[j, i] = 0.0
+                density[j, i] = 0.0
                 sx[j, i] = 0.0
                 sy[j, i] = 0.0
                 cell_x[j, i] = 0.0
@@ -124,11 +139,15 @@ def fastsim_kernel(a_m, b_m, normal_n, mu, xi, eta, phi_per_m, speed_m_per_s, g_
                 sy[j, i] = 0.0
             px[j, i] = nxv
             py[j, i] = nyv
+            dens = -(0.5 * (nxv + px_prev) * sx[j, i] + 0.5 * (nyv + py_prev) * sy[j, i])
+            density[j, i] = dens
             px_prev = nxv
             py_prev = nyv
             fx += nxv * cell_area[j]
             fy += nyv * cell_area[j]
-            power -= (nxv * sx[j, i] + nyv * sy[j, i]) * cell_area[j]
+            power += dens * step * dy
+        release[j] = 0.5 * flex * (px_prev * px_prev + py_prev * py_prev)
+        power += release[j] * speed_m_per_s * dy
     return fx, fy, power
 
 
@@ -147,6 +166,8 @@ class FastsimResult:
     x_m: np.ndarray
     y_m: np.ndarray
     cell_area_m2: np.ndarray
+    release_j_per_m2: np.ndarray
+    power_density_w_per_m2: np.ndarray
 
     @property
     def slip_zone(self) -> np.ndarray:
@@ -178,8 +199,10 @@ def fastsim(
     shape = (ny, nx)
     px, py, pz, sx, sy, cx, cy = (np.zeros(shape) for _ in range(7))
     area = np.zeros(ny)
+    release = np.zeros(ny)
+    density = np.zeros(shape)
     fx, fy, power = fastsim_kernel(
         a_m, b_m, normal_force_n, friction_coefficient, xi, eta, spin_per_m, speed_m_per_s,
-        shear_modulus_pa, c11, c22, c23, px, py, pz, sx, sy, cx, cy, area,
+        shear_modulus_pa, c11, c22, c23, px, py, pz, sx, sy, cx, cy, area, release, density,
     )
-    return FastsimResult(fx, fy, power, px, py, pz, sx, sy, cx, cy, area)
+    return FastsimResult(fx, fy, power, px, py, pz, sx, sy, cx, cy, area, release, density)

@@ -1,0 +1,144 @@
+"""The moving-wheel transient against closed-form results and its own convergence."""
+
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+sys.path.insert(0, str(Path(__file__).parent))
+from _beam_track import BeamTrack  # noqa: E402
+
+from railcorr.contact import wheel_rail_hertz  # noqa: E402
+from railcorr.models.vehicle import vehicle_parameters  # noqa: E402
+from railcorr.schema import Vehicle  # noqa: E402
+from railcorr.solvers.transient import (  # noqa: E402
+    ContactParameters,
+    WearGrid,
+    reduction_from_modes,
+    rigid_track,
+    simulate,
+)
+
+E, NU = 210e9, 0.3
+G = E / (2 * (1 + NU))
+SPEED = 140 / 3.6
+
+
+@pytest.fixture(scope="module")
+def contact():
+    return ContactParameters(wheel_rail_hertz(0.46), 0.4, G, NU)
+
+
+@pytest.fixture(scope="module")
+def vehicle():
+    return vehicle_parameters(Vehicle(), 0.15)
+
+
+def test_rigid_rail_gives_constant_forces_and_uniform_wear(contact, vehicle):
+    # On a rigid continuous rail, starting from the steady state, nothing can
+    # excite the wheel: forces stay at Q and mu_t Q and the frictional work
+    # is the same at every rail point away from the ends of the run.
+    load = vehicle.static_wheel_load_n
+    b = contact.hertz.semi_axes_m(load)[1]
+    grid = WearGrid(0.0, 0.5e-3, 401, np.linspace(-b, b, 41))
+    r = simulate(rigid_track(0.0, 1.0), vehicle, contact, SPEED, 0.0, 0.2, 2e-6, wear_grid=grid)
+    assert np.allclose(r["normal_force_n"], load, rtol=1e-12)
+    assert np.allclose(r["longitudinal_force_n"], 0.15 * load, rtol=1e-9)
+    w = r.frictional_work_j_per_m2
+    x = r.wear_grid.x_m
+    inner = (x > 0.02) & (x < 0.18)  # a patch length (~15 mm) away from start and stop
+    centre = w[len(r.wear_grid.y_m) // 2, inner]
+    assert centre.mean() > 0
+    # Linear interpolation of the power density between cell centres leaves a
+    # ripple of ~0.1 % from sampling the trailing-edge release (half a cell,
+    # ~0.45 mm) at V dt = 78 um; its wavelengths are below 1 mm, far outside
+    # the 20-80 mm band. Bound: 0.5 %.
+    assert centre.std() / centre.mean() < 5e-3
+    # Steady rolling: the work per rail point equals the frictional power of the
+    # strip integrated over the time it takes to cross it; summed across the
+    # running band it is P / V per metre of rail (J/m); with 32 cells along x the
+    # end-cell quadrature of the peaked slip density differs by O(1/nx), and the trapezoidal
+    # y quadrature over 41 rows of a density that vanishes at |y| = b (a few
+    # per cent; 5 % bound).
+    power = (r["frictional_work_j"][-1] - r["frictional_work_j"][0]) / (r["time_s"][-1] - r["time_s"][0])
+    dy = r.wear_grid.y_m[1] - r.wear_grid.y_m[0]
+    per_metre = np.trapezoid(w[:, inner].mean(axis=1), dx=dy)
+    assert per_metre == pytest.approx(power / SPEED, rel=0.05)
+
+
+def test_moving_load_on_winkler_beam_static_limit(contact):
+    # Infinite Euler-Bernoulli beam on a Winkler foundation (Hetenyi; Fryba,
+    # Vibration of solids and structures under moving loads, ch. 6): under a
+    # point load F the deflection is w0 = F beta / (2 k), beta = (k / 4EI)^(1/4),
+    # and a load moving at V << V_cr gives the same. The beam is 10 m long and
+    # the load stays > 4.5 m (beta * 4.5 = 6.7) from the ends, so the end effect
+    # is below exp(-6.7) ~ 0.1 %.
+    ei, k = 4.9e6, 1.0e8
+    beam = BeamTrack(length_m=10.0, element_m=0.05, ei=ei, kz_per_m2=k)
+    f, phi = beam.modes(5000.0)
+    red = reduction_from_modes(f, phi, beam.C, beam.displacement_operator, 4.5, 5.5, 1e-3)
+    veh = vehicle_parameters(Vehicle(), 0.0)
+    r = simulate(red, veh, contact, 2.0, 4.9, 0.2, 1e-5)
+    load = veh.static_wheel_load_n
+    beta = (k / (4 * ei)) ** 0.25
+    w0 = load * beta / (2 * k)
+    # Modes to 5 kHz capture 99.7 % of the static flexibility at the load point
+    # (the rest is the truncation, checked below); 0.5 % covers it.
+    assert -r["rail_z_m"][-1] == pytest.approx(w0, rel=5e-3)
+    d = beam.displacement_operator([5.1], "z")
+    truncated = float(np.sum(np.asarray(d @ phi)[0] ** 2 / (2 * np.pi * f) ** 2)) * load
+    # The quasi-static response equals the truncated modal flexibility (0.1 %).
+    assert -r["rail_z_m"][-1] == pytest.approx(truncated, rel=1e-3)
+    assert r["normal_force_n"][-1] == pytest.approx(load, rel=1e-3)
+
+
+@pytest.fixture(scope="module")
+def discrete_track():
+    # Discretely supported rail (0.6 m spacing, supports at the foot): the
+    # wheel sees the parametric excitation of the supports, so forces vary.
+    beam = BeamTrack(length_m=6.0, element_m=0.02, kz_per_m2=1e6, kx_per_m2=1e3, support_spacing_m=0.6)
+    f, phi = beam.modes(8000.0)
+    return reduction_from_modes(f, phi, beam.C, beam.displacement_operator, 1.5, 4.5, 1e-3)
+
+
+def test_energy_balance(discrete_track, contact, vehicle):
+    r = simulate(discrete_track.truncated(4000.0), vehicle, contact, SPEED, 1.8, 0.6, 2e-6)
+    eb = r.energy_balance()
+    residual = eb["work_in_j"] - eb["stored_change_j"] - eb["dissipated_j"]
+    scale = np.abs(eb["dissipated_j"][-1]) + np.abs(eb["stored_change_j"]).max()
+    # Symplectic Euler conserves a modified energy that differs from the true
+    # one by O(omega dt) of the vibration energy (omega dt = 0.05 at 4 kHz);
+    # the measured residual is ~1e-4 of the energies, so 1e-3 is a safe bound.
+    assert np.abs(residual).max() < 1e-3 * scale
+    # Creep dissipation (-Fx xi V) and FASTSIM's frictional work (sum tau s dA dt)
+    # agree to the elastic energy carried through the patch (< 5 %).
+    assert r["frictional_work_j"][-1] == pytest.approx(r["contact_dissipation_j"][-1], rel=0.05)
+
+
+def test_time_step_convergence(discrete_track, contact, vehicle):
+    track = discrete_track.truncated(4000.0)
+    runs = [simulate(track, vehicle, contact, SPEED, 1.8, 0.3, dt) for dt in (4e-6, 2e-6, 1e-6)]
+    rms = [np.std(r["longitudinal_force_n"]) for r in runs]
+    # First-order scheme: halving dt halves the change; the default 2 us is
+    # within 0.1 % of the 1 us result for the force fluctuation.
+    assert abs(rms[1] - rms[2]) < 1e-3 * rms[2]
+    assert abs(rms[1] - rms[2]) <= abs(rms[0] - rms[1]) * 1.01
+
+
+def test_modal_truncation_convergence(discrete_track, contact, vehicle):
+    fmax = (2000.0, 4000.0, 8000.0, 16000.0)
+    runs = [simulate(discrete_track.truncated(fm), vehicle, contact, SPEED, 1.8, 0.3, 2e-6) for fm in fmax]
+    normal = np.array([np.std(r["normal_force_n"]) for r in runs])
+    longitudinal = np.array([np.std(r["longitudinal_force_n"]) for r in runs])
+    # This Euler-Bernoulli test rail has no shear flexibility, so its high
+    # modes keep adding local compliance and head-rotation (u - h w') and the
+    # longitudinal force converges slowly (the Timoshenko rail of the real
+    # model converges faster, see docs/vehicle-track.md). Doubling 8 -> 16 kHz
+    # changes the normal-force fluctuation by < 2 % and the longitudinal one by
+    # < 10 %, and each doubling changes it less than the one before.
+    assert abs(normal[-1] - normal[-2]) < 0.02 * normal[-1]
+    assert abs(longitudinal[-1] - longitudinal[-2]) < 0.10 * longitudinal[-1]
+    steps = np.abs(np.diff(longitudinal))
+    assert np.all(steps[1:] < steps[:-1])

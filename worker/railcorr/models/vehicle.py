@@ -1,0 +1,79 @@
+"""The vehicle of the moving-wheel problem (paper section 2.1.1).
+
+One wheel (half a wheelset) as a rigid body with vertical translation,
+longitudinal translation and rotation about the axle; the primary suspension
+(vertical spring-damper) connects it to the sprung mass, which is the bogie
+share *plus* the car-body share: the secondary suspension is omitted, as in
+the paper, because it only matters below about 10 Hz, so the car body rides
+rigidly on the bogie. Longitudinally the axle box, bogie and car body move
+together with the wheel (no longitudinal suspension in the paper's model), so
+the longitudinal creep force accelerates the total mass.
+
+Driving torque: a constant torque ``T = mu_t Q R`` on the axle, with ``Q`` the
+static wheel load, ``R`` the rolling radius and ``mu_t`` the traction
+coefficient. In steady rolling the wheel's rotational balance
+``J domega/dt = T - R Fx`` then gives ``Fx = mu_t Q``: the traction
+coefficient is exactly the set value on average, while dynamic fluctuations
+of Fx are free (a constant torque is what the paper applies as a "load
+boundary condition").
+
+Sign conventions: z up, x in the rolling direction; the rotation is positive
+rolling forward; Fx is the longitudinal creep force on the wheel (positive
+forward = traction).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from ..schema import Vehicle
+
+#: Standard gravity, m/s^2.
+GRAVITY_M_PER_S2 = 9.81
+
+
+@dataclass(frozen=True)
+class VehicleParameters:
+    """Lumped vehicle parameters in SI units."""
+
+    wheel_radius_m: float
+    wheel_mass_kg: float
+    wheel_inertia_kg_m2: float
+    sprung_mass_kg: float
+    primary_stiffness_n_per_m: float
+    primary_damping_ns_per_m: float
+    traction_coefficient: float
+    gravity_m_per_s2: float = GRAVITY_M_PER_S2
+
+    @property
+    def total_mass_kg(self) -> float:
+        """Mass that translates longitudinally with the wheel, kg."""
+        return self.wheel_mass_kg + self.sprung_mass_kg
+
+    @property
+    def static_wheel_load_n(self) -> float:
+        """Static wheel load Q (gravity on wheel and sprung masses), N."""
+        return self.total_mass_kg * self.gravity_m_per_s2
+
+    @property
+    def driving_torque_n_m(self) -> float:
+        """Driving torque ``T = mu_t Q R`` on the axle (positive drives forward), N m."""
+        return self.traction_coefficient * self.static_wheel_load_n * self.wheel_radius_m
+
+    @property
+    def static_spring_extension_m(self) -> float:
+        """Extension of the primary spring at rest (negative: compressed by the sprung weight), m."""
+        return -self.sprung_mass_kg * self.gravity_m_per_s2 / self.primary_stiffness_n_per_m
+
+
+def vehicle_parameters(vehicle: Vehicle, traction_coefficient: float) -> VehicleParameters:
+    """Lumped parameters from the schema's :class:`~railcorr.schema.Vehicle`."""
+    return VehicleParameters(
+        wheel_radius_m=vehicle.wheel_radius_m,
+        wheel_mass_kg=vehicle.wheel_mass_kg,
+        wheel_inertia_kg_m2=vehicle.wheel_rotational_inertia_kg_m2,
+        sprung_mass_kg=vehicle.bogie_mass_kg + vehicle.car_body_mass_kg,
+        primary_stiffness_n_per_m=vehicle.primary_stiffness_n_per_m,
+        primary_damping_ns_per_m=vehicle.primary_damping_ns_per_m,
+        traction_coefficient=traction_coefficient,
+    )

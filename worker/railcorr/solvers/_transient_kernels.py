@@ -1,0 +1,240 @@
+"""Numba kernels of the moving-wheel transient (see :mod:`railcorr.solvers.transient`).
+
+Everything here takes plain NumPy arrays and floats (no scipy objects), so it
+compiles once (``cache=True``) and runs the whole per-step work - modal
+update, Hertz, FASTSIM, wear accumulation - without Python overhead.
+
+State vector ``state`` (float64, len N_STATE), SI units:
+
+====  =====================================================================
+0     X, wheel (vehicle) longitudinal position along the rail, m
+1     dX/dt, forward speed, m/s
+2     z_w, wheel centre vertical displacement (up), m
+3     dz_w/dt, m/s
+4     z_s, sprung mass (bogie + car body) vertical displacement (up), m
+5     dz_s/dt, m/s
+6     wheel rotation angle (positive = rolling forward, about +y), rad
+7     wheel angular speed, rad/s
+8-13  cumulative energies, J: torque work, moving-contact work, track
+      damping, suspension damping, contact (creep) dissipation, FASTSIM
+      frictional work (sum of tau s dA dt)
+14    time, s
+15    work done on the vehicle by whatever holds its speed (the rest of the
+      train and its running resistance) when ``hold_speed``, J
+====  =====================================================================
+
+Output columns per step (``out[n, :]``): see ``OUT_COLUMNS`` in transient.py.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+from ..contact.fastsim import fastsim_kernel
+
+N_STATE = 16
+N_OUT = 21
+
+
+@numba.njit(cache=True)
+def _interp_row(table, i, t, vec):
+    """Linear interpolation of row i..i+1 of ``table`` dotted with ``vec``."""
+    s = 0.0
+    m = vec.shape[0]
+    for k in range(m):
+        s += ((1.0 - t) * table[i, k] + t * table[i + 1, k]) * vec[k]
+    return s
+
+
+@numba.njit(cache=True)
+def step_kernel(
+    n_steps, dt,
+    omega2, cmodal, diag_damping, x_grid0, h_grid, sz, sx,
+    m_w, m_s, m_long, j_w, radius, k_p, c_p, gravity, torque,
+    c_h, a1, b1, mu, g_mod, c11, c22, c23, px, py, pz, sxs, sys, cx, cy, carea, release, dens,
+    q, qd, state,
+    wear_x0, wear_dx, wear_y, work,
+    out, out_offset, hold_speed,
+):
+    """Advance ``n_steps`` steps of length ``dt`` (s) by symplectic Euler.
+
+    Forces at step n come from positions and velocities at step n; velocities
+    are updated first and positions with the new velocities (first order in
+    the velocity-dependent forces, second order and energy-stable for the
+    elastic ones; the time-step convergence is shown in docs/vehicle-track.md).
+    ``cmodal`` is the full (non-proportional) modal damping matrix Phi^T C Phi
+    (1/s); ``diag_damping`` adds a diagonal part (e.g. loss factor as 2 zeta
+    omega). Track modal coordinates are mass-normalised.
+    """
+    m = q.shape[0]
+    ng = sz.shape[0]
+    ny, nx = px.shape
+    nyw = wear_y.shape[0]
+    nxw = work.shape[1]
+    force_q = np.empty(m)
+    cqd = np.empty(m)
+    sz_row = np.empty(m)
+    sx_row = np.empty(m)
+    for n in range(n_steps):
+        xc = state[0]
+        vx = state[1]
+        zw = state[2]
+        zwd = state[3]
+        zs = state[4]
+        zsd = state[5]
+        om = state[7]
+        # --- shape functions at the moving contact point (linear in the table)
+        pos = (xc - x_grid0) / h_grid
+        i = int(math.floor(pos))
+        if i < 0:
+            i = 0
+        if i > ng - 2:
+            i = ng - 2
+        t = pos - i
+        w_r = 0.0
+        w_rd = 0.0
+        slope = 0.0
+        u_rd = 0.0
+        u_r = 0.0
+        for k in range(m):
+            a_k = (1.0 - t) * sz[i, k] + t * sz[i + 1, k]
+            b_k = (1.0 - t) * sx[i, k] + t * sx[i + 1, k]
+            sz_row[k] = a_k
+            sx_row[k] = b_k
+            w_r += a_k * q[k]
+            w_rd += a_k * qd[k]
+            slope += (sz[i + 1, k] - sz[i, k]) / h_grid * q[k]
+            u_r += b_k * q[k]
+            u_rd += b_k * qd[k]
+        # --- Hertz normal contact (approach = rail surface above the wheel's lowest point)
+        delta = w_r - zw
+        if delta > 0.0:
+            normal = c_h * delta ** 1.5
+        else:
+            normal = 0.0
+        # --- creepage: wheel contact point (X' - omega R) minus railhead surface (u_r')
+        xi = (vx - om * radius - u_rd) / vx
+        fx = 0.0
+        fric = 0.0
+        a_m = 0.0
+        b_m = 0.0
+        if normal > 0.0:
+            cube = normal ** (1.0 / 3.0)
+            a_m = a1 * cube
+            b_m = b1 * cube
+            fx, fy, fric = fastsim_kernel(a_m, b_m, normal, mu, xi, 0.0, 0.0, vx, g_mod, c11, c22, c23,
+                                          px, py, pz, sxs, sys, cx, cy, carea, release, dens)
+            # --- paper Eq. 1: frictional work density at every rail surface point in the patch
+            dy = 2.0 * b_m / ny
+            for kk in range(nyw):
+                jy = int(math.floor((wear_y[kk] + b_m) / dy))
+                if jy < 0 or jy >= ny:
+                    continue
+                dx = carea[jy] / dy
+                if dx <= 0.0:
+                    continue
+                half = 0.5 * dx * nx
+                lo = int(math.ceil((xc - half - wear_x0) / wear_dx))
+                hi = int(math.floor((xc + half - wear_x0) / wear_dx))
+                if lo < 0:
+                    lo = 0
+                if hi > nxw - 1:
+                    hi = nxw - 1
+                for mm in range(lo, hi + 1):
+                    xr = wear_x0 + mm * wear_dx
+                    # Position in cell-centre units from the leading edge; the
+                    # power density is interpolated linearly between centres so
+                    # that the sum over steps does not depend on where a rail
+                    # point falls relative to the cells (no sampling ripple).
+                    u = (xc + half - xr) / dx - 0.5
+                    if u <= 0.0:
+                        # leading half cell: from 0 at the edge to the first centre
+                        v0 = dens[jy, 0]
+                        val = v0 * (1.0 + 2.0 * u)
+                    elif u >= nx - 1:
+                        # trailing half cell: from the last centre to 0 at the edge,
+                        # plus the bristle release spread as a bump t(1-t) whose
+                        # integral over the half cell is release[jy] (J/m^2)
+                        tt = 2.0 * (u - (nx - 1))
+                        v1 = dens[jy, nx - 1]
+                        bump = 12.0 * release[jy] * vx / dx
+                        val = v1 * (1.0 - tt) + bump * tt * (1.0 - tt)
+                    else:
+                        ic = int(math.floor(u))
+                        fr = u - ic
+                        v0 = dens[jy, ic]
+                        v1 = dens[jy, ic + 1]
+                        val = (1.0 - fr) * v0 + fr * v1
+                    work[kk, mm] += val * dt
+        # --- generalised forces; the rail receives the reactions (-N down, -Fx)
+        for k in range(m):
+            force_q[k] = -normal * sz_row[k] - fx * sx_row[k]
+        track_power = 0.0
+        for k in range(m):
+            s = diag_damping[k] * qd[k]
+            for l in range(m):
+                s += cmodal[k, l] * qd[l]
+            cqd[k] = s
+            track_power += qd[k] * s
+        spring = k_p * (zs - zw)
+        damper = c_p * (zsd - zwd)
+        acc_w = (normal - m_w * gravity + spring + damper) / m_w
+        acc_s = (-m_s * gravity - spring - damper) / m_s
+        acc_om = (torque - radius * fx) / j_w
+        if hold_speed:
+            acc_x = 0.0
+            state[15] += -fx * vx * dt
+        else:
+            acc_x = fx / m_long
+        # --- energies (powers at step n)
+        state[8] += torque * om * dt
+        state[9] += normal * vx * slope * dt
+        state[10] += track_power * dt
+        state[11] += c_p * (zsd - zwd) ** 2 * dt
+        state[12] += -fx * xi * vx * dt
+        state[13] += fric * dt
+        kin = 0.5 * (m_w * zwd * zwd + m_s * zsd * zsd + m_long * vx * vx + j_w * om * om)
+        pot = m_w * gravity * zw + m_s * gravity * zs + 0.5 * k_p * (zs - zw) ** 2
+        if delta > 0.0:
+            pot += 0.4 * c_h * delta ** 2.5
+        for k in range(m):
+            kin += 0.5 * qd[k] * qd[k]
+            pot += 0.5 * omega2[k] * q[k] * q[k]
+        row = out_offset + n
+        out[row, 0] = state[14]
+        out[row, 1] = xc
+        out[row, 2] = normal
+        out[row, 3] = fx
+        out[row, 4] = xi
+        out[row, 5] = zw
+        out[row, 6] = w_r
+        out[row, 7] = u_r
+        out[row, 8] = u_rd
+        out[row, 9] = a_m
+        out[row, 10] = b_m
+        out[row, 11] = state[8]
+        out[row, 12] = state[9]
+        out[row, 13] = state[10]
+        out[row, 14] = state[11]
+        out[row, 15] = state[12]
+        out[row, 16] = state[13]
+        out[row, 17] = kin
+        out[row, 18] = pot
+        out[row, 19] = om
+        out[row, 20] = state[15]
+        # --- symplectic Euler update
+        for k in range(m):
+            qd[k] += dt * (force_q[k] - omega2[k] * q[k] - cqd[k])
+            q[k] += dt * qd[k]
+        state[3] = zwd + dt * acc_w
+        state[5] = zsd + dt * acc_s
+        state[7] = om + dt * acc_om
+        state[1] = vx + dt * acc_x
+        state[2] = zw + dt * state[3]
+        state[4] = zs + dt * state[5]
+        state[6] += dt * state[7]
+        state[0] = xc + dt * state[1]
+        state[14] += dt

@@ -1,0 +1,333 @@
+"""The moving-wheel transient: a wheel rolling over a modally reduced track.
+
+Method (choice and convergence study in docs/vehicle-track.md)
+--------------------------------------------------------------
+* The track is reduced by modal superposition: mass-normalised modes up to
+  ``mode_fmax_hz`` with ``q'' + (Phi^T C Phi) q' + Omega^2 q = Phi^T f``. The
+  discrete dampers (pads, ballast) make C non-proportional; the full modal
+  damping matrix is kept, not only its diagonal. A structural loss factor
+  eta of the rail, where given, is added as modal damping ``eta omega_i``
+  (2 zeta omega with zeta = eta / 2, the usual equivalent-viscous value at
+  resonance).
+* The moving contact point reads the mode shapes from tables sampled along
+  the rail on a fine uniform grid (``grid_step_m``, default 1 mm, well below
+  the 10 mm beam elements), built with the FE model's
+  ``displacement_operator(x, direction, "head_top")``: vertical shapes of the
+  railhead top and longitudinal shapes of the railhead *surface* (axial
+  displacement plus bending rotation times the head offset), so the
+  creepage sees the surface velocity that couples the rail's compression and
+  bending. Between grid points the tables are interpolated linearly.
+* No static (residual) correction is added for the truncated modes; the
+  modal-truncation study shows the contact forces converged at the default
+  ``mode_fmax_hz``.
+* The vehicle is a wheel with the primary suspension and the sprung mass
+  (:mod:`railcorr.models.vehicle`); normal contact by Hertz with loss of
+  contact; tangential contact by FASTSIM at every step; wear by paper Eq. 1
+  accumulated on a rail surface grid in the kernel.
+* Time stepping: symplectic Euler in a numba kernel (explicit; the time step
+  must resolve the highest kept mode and the contact, see the docs).
+
+Start: static equilibrium. The track modal coordinates are the static
+deflection under the static wheel load and the mean traction, the wheel sits
+at the Hertz approach of the static load, and the wheel spins with the steady
+creepage that gives the set traction (found by inverting FASTSIM), so the
+run starts without a jump.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Callable
+
+import numpy as np
+from scipy.optimize import brentq
+
+from ..contact.fastsim import fastsim
+from ..contact.hertz import HertzContact
+from ..contact.kalker import kalker_coefficients
+from ..models.vehicle import VehicleParameters
+from ._transient_kernels import N_OUT, N_STATE, step_kernel
+
+#: Names of the per-step output columns (units in the names).
+OUT_COLUMNS = (
+    "time_s",
+    "x_m",
+    "normal_force_n",
+    "longitudinal_force_n",
+    "creepage",
+    "wheel_z_m",
+    "rail_z_m",
+    "rail_x_m",
+    "rail_surface_x_velocity_m_per_s",
+    "patch_a_m",
+    "patch_b_m",
+    "torque_work_j",
+    "moving_contact_work_j",
+    "track_damping_j",
+    "suspension_damping_j",
+    "contact_dissipation_j",
+    "frictional_work_j",
+    "kinetic_energy_j",
+    "potential_energy_j",
+    "wheel_angular_speed_rad_per_s",
+    "speed_constraint_work_j",
+)
+assert len(OUT_COLUMNS) == N_OUT
+
+
+@dataclass
+class TrackReduction:
+    """A modally reduced track as plain arrays (what the kernel needs).
+
+    ``x_grid_m`` is uniform; ``shapes_z`` / ``shapes_x`` (ng, m) are the
+    railhead-top vertical and surface longitudinal displacements of each
+    mass-normalised mode (m/sqrt(kg)) at the grid points; ``omega2`` (m,) the
+    squared circular frequencies (rad^2/s^2); ``modal_damping`` (m, m) is
+    Phi^T C Phi (1/s) and ``diag_damping`` (m,) extra modal damping (1/s).
+    """
+
+    x_grid_m: np.ndarray
+    shapes_z: np.ndarray
+    shapes_x: np.ndarray
+    omega2: np.ndarray
+    modal_damping: np.ndarray
+    diag_damping: np.ndarray
+    info: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def mode_count(self) -> int:
+        return int(self.omega2.shape[0])
+
+    @property
+    def frequency_hz(self) -> np.ndarray:
+        return np.sqrt(np.maximum(self.omega2, 0.0)) / (2 * np.pi)
+
+    def truncated(self, fmax_hz: float) -> "TrackReduction":
+        """The same reduction keeping only the modes up to ``fmax_hz``."""
+        keep = self.frequency_hz <= fmax_hz
+        return TrackReduction(
+            self.x_grid_m,
+            np.ascontiguousarray(self.shapes_z[:, keep]),
+            np.ascontiguousarray(self.shapes_x[:, keep]),
+            self.omega2[keep].copy(),
+            np.ascontiguousarray(self.modal_damping[np.ix_(keep, keep)]),
+            self.diag_damping[keep].copy(),
+            dict(self.info),
+        )
+
+
+def rigid_track(x_start_m: float, x_end_m: float) -> TrackReduction:
+    """A rigid, continuous rail (no modes): the reference for a steady rolling wheel."""
+    x = np.array([x_start_m, x_end_m], dtype=float)
+    return TrackReduction(x, np.zeros((2, 0)), np.zeros((2, 0)), np.zeros(0), np.zeros((0, 0)), np.zeros(0))
+
+
+def reduction_from_modes(
+    frequency_hz: np.ndarray,
+    shapes: np.ndarray,
+    damping_matrix: Any,
+    displacement_operator: Callable[..., Any],
+    x_start_m: float,
+    x_end_m: float,
+    grid_step_m: float = 1e-3,
+    loss_factor: float = 0.0,
+) -> TrackReduction:
+    """Build a :class:`TrackReduction` from mass-normalised modes of an FE model.
+
+    ``displacement_operator(x, direction, where="head_top")`` must return a
+    sparse (len(x), n) operator giving the railhead displacement in
+    ``direction`` ("x" surface-longitudinal or "z" vertical) at positions x.
+    ``damping_matrix`` is the (n, n) viscous damping matrix C (sparse or None).
+    """
+    count = int(np.ceil((x_end_m - x_start_m) / grid_step_m)) + 1
+    x = x_start_m + grid_step_m * np.arange(count)
+    omega = 2 * np.pi * np.asarray(frequency_hz, dtype=float)
+    phi = np.asarray(shapes, dtype=float)
+    dz = displacement_operator(x, "z", where="head_top")
+    dx = displacement_operator(x, "x", where="head_top")
+    shapes_z = np.ascontiguousarray(np.asarray(dz @ phi))
+    shapes_x = np.ascontiguousarray(np.asarray(dx @ phi))
+    if damping_matrix is None:
+        cm = np.zeros((phi.shape[1], phi.shape[1]))
+    else:
+        cm = np.asarray(phi.T @ (damping_matrix @ phi))
+        cm = 0.5 * (cm + cm.T)
+    diag = loss_factor * omega
+    return TrackReduction(x, shapes_z, shapes_x, omega**2, np.ascontiguousarray(cm), diag,
+                          {"grid_step_m": grid_step_m})
+
+
+@dataclass(frozen=True)
+class ContactParameters:
+    """Contact constants: Hertz, friction, elastic constants and the FASTSIM grid."""
+
+    hertz: HertzContact
+    friction_coefficient: float
+    shear_modulus_pa: float
+    poisson_ratio: float
+    grid_nx: int = 32
+    grid_ny: int = 16
+
+    def kalker(self) -> tuple[float, float, float]:
+        # a/b of a Hertz patch does not depend on the load, so the
+        # coefficients are constant over a run.
+        return kalker_coefficients(self.hertz.a_per_load_m / self.hertz.b_per_load_m, self.poisson_ratio)
+
+
+@dataclass
+class WearGrid:
+    """Rail surface points where Eq. 1 is accumulated: x from ``x0_m`` every ``dx_m``, rows at ``y_m``."""
+
+    x0_m: float
+    dx_m: float
+    count: int
+    y_m: np.ndarray
+
+    @property
+    def x_m(self) -> np.ndarray:
+        return self.x0_m + self.dx_m * np.arange(self.count)
+
+
+@dataclass
+class TransientResult:
+    """Per-step histories and the frictional work on the rail surface."""
+
+    columns: dict[str, np.ndarray]
+    wear_grid: WearGrid
+    frictional_work_j_per_m2: np.ndarray  # (ny, nx) on the wear grid
+    initial: dict[str, float]
+    steps: int
+    dt_s: float
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        return self.columns[name]
+
+    def energy_balance(self) -> dict[str, np.ndarray]:
+        """Work in, stored change and dissipation histories, J (see docs).
+
+        Work in: driving torque, the moving contact (``N V dw_r/dx``: the
+        wheel rolling over the deflected rail) and the speed constraint.
+        Dissipated: track dampers, primary damper, creep (``-Fx xi V``).
+        """
+        c = self.columns
+        work_in = c["torque_work_j"] + c["moving_contact_work_j"] + c["speed_constraint_work_j"]
+        stored = (c["kinetic_energy_j"] + c["potential_energy_j"]) - (
+            c["kinetic_energy_j"][0] + c["potential_energy_j"][0]
+        )
+        dissipated = c["track_damping_j"] + c["suspension_damping_j"] + c["contact_dissipation_j"]
+        return {"work_in_j": work_in, "stored_change_j": stored, "dissipated_j": dissipated}
+
+
+def steady_creepage(contact: ContactParameters, normal_n: float, force_n: float, speed_m_per_s: float) -> float:
+    """Creepage xi that gives the longitudinal force ``force_n`` on the wheel in FASTSIM."""
+    if force_n == 0.0:
+        return 0.0
+    mu = contact.friction_coefficient
+    if abs(force_n) >= mu * normal_n:
+        raise ValueError("the requested traction exceeds the friction bound")
+    a, b = contact.hertz.semi_axes_m(normal_n)
+
+    def residual(xi: float) -> float:
+        r = fastsim(a, b, normal_n, xi, 0.0, 0.0, mu, contact.shear_modulus_pa, contact.poisson_ratio,
+                    speed_m_per_s, contact.grid_nx, contact.grid_ny)
+        return r.fx_n - force_n
+
+    # Fx is monotone decreasing in xi, 0 at xi = 0 and -+mu N at full sliding
+    # (|xi| = 1 is far into saturation), so the root is bracketed by 0 and -+1.
+    if force_n > 0.0:
+        return float(brentq(residual, -1.0, 0.0, xtol=1e-15, rtol=1e-12))
+    return float(brentq(residual, 0.0, 1.0, xtol=1e-15, rtol=1e-12))
+
+
+def simulate(
+    track: TrackReduction,
+    vehicle: VehicleParameters,
+    contact: ContactParameters,
+    speed_m_per_s: float,
+    x_start_m: float,
+    run_length_m: float,
+    dt_s: float,
+    wear_grid: WearGrid | None = None,
+    progress: Callable[[float, str], None] | None = None,
+    should_stop: Callable[[], bool] | None = None,
+    chunk_steps: int = 2000,
+    hold_speed: bool = True,
+) -> TransientResult:
+    """Roll the wheel from ``x_start_m`` over ``run_length_m`` at ``speed_m_per_s``.
+
+    Returns the per-step histories (``OUT_COLUMNS``) and the frictional work
+    density (J/m^2) on ``wear_grid``. With ``hold_speed`` (default) the forward
+    speed is held at its initial value - the rest of the train and its running
+    resistance balance the traction, as on a train cruising at 140 km/h; without
+    it the creep force accelerates the vehicle's whole mass (over a 30 ms run
+    the difference is about 0.04 m/s). ``progress(fraction, phase)`` is called
+    after every chunk and ``should_stop()`` checked (raising
+    :class:`railcorr.studies.StudyCancelled` through ``check_stop``).
+    """
+    n_steps = int(np.ceil(run_length_m / (speed_m_per_s * dt_s)))
+    if track.x_grid_m[0] > x_start_m or track.x_grid_m[-1] < x_start_m + run_length_m:
+        raise ValueError("the track reduction's grid must cover the whole run")
+    if wear_grid is None:
+        b_static = contact.hertz.semi_axes_m(vehicle.static_wheel_load_n)[1]
+        wear_grid = WearGrid(x_start_m, 0.5e-3, int(run_length_m / 0.5e-3) + 1, np.linspace(-b_static, b_static, 11))
+    g = vehicle.gravity_m_per_s2
+    load = vehicle.static_wheel_load_n
+    fx0 = vehicle.driving_torque_n_m / vehicle.wheel_radius_m
+    xi0 = steady_creepage(contact, load, fx0, speed_m_per_s)
+
+    # --- static equilibrium of the reduced track under the static contact forces
+    xg = track.x_grid_m
+    h = float(xg[1] - xg[0])
+    pos = (x_start_m - xg[0]) / h
+    i = min(int(np.floor(pos)), len(xg) - 2)
+    t = pos - i
+    sz0 = (1 - t) * track.shapes_z[i] + t * track.shapes_z[i + 1]
+    sx0 = (1 - t) * track.shapes_x[i] + t * track.shapes_x[i + 1]
+    m = track.mode_count
+    if m:
+        q = (-load * sz0 - fx0 * sx0) / track.omega2
+    else:
+        q = np.zeros(0)
+    qd = np.zeros(m)
+    w_r0 = float(sz0 @ q)
+    delta0 = contact.hertz.approach_m(load)
+    state = np.zeros(N_STATE)
+    state[0] = x_start_m
+    state[1] = speed_m_per_s
+    state[2] = w_r0 - delta0
+    state[4] = state[2] + vehicle.static_spring_extension_m
+    state[7] = speed_m_per_s * (1.0 - xi0) / vehicle.wheel_radius_m
+    c11, c22, c23 = contact.kalker()
+    shape = (contact.grid_ny, contact.grid_nx)
+    px, py, pz, sxs, sys_, cx, cy = (np.zeros(shape) for _ in range(7))
+    carea = np.zeros(contact.grid_ny)
+    release = np.zeros(contact.grid_ny)
+    density = np.zeros(shape)
+    work = np.zeros((len(wear_grid.y_m), wear_grid.count))
+    out = np.zeros((n_steps, N_OUT))
+    done = 0
+    while done < n_steps:
+        if should_stop is not None:
+            from ..studies import check_stop
+
+            check_stop(should_stop)
+        chunk = min(chunk_steps, n_steps - done)
+        step_kernel(
+            chunk, dt_s,
+            track.omega2, track.modal_damping, track.diag_damping, float(xg[0]), h, track.shapes_z, track.shapes_x,
+            vehicle.wheel_mass_kg, vehicle.sprung_mass_kg, vehicle.total_mass_kg, vehicle.wheel_inertia_kg_m2,
+            vehicle.wheel_radius_m, vehicle.primary_stiffness_n_per_m, vehicle.primary_damping_ns_per_m, g,
+            vehicle.driving_torque_n_m,
+            contact.hertz.c_hertz_n_per_m15, contact.hertz.a_per_load_m, contact.hertz.b_per_load_m,
+            contact.friction_coefficient, contact.shear_modulus_pa, c11, c22, c23,
+            px, py, pz, sxs, sys_, cx, cy, carea, release, density,
+            q, qd, state,
+            wear_grid.x0_m, wear_grid.dx_m, np.asarray(wear_grid.y_m, dtype=float), work,
+            out, done, hold_speed,
+        )
+        done += chunk
+        if progress is not None:
+            progress(done / n_steps, "time stepping")
+    columns = {name: out[:, k].copy() for k, name in enumerate(OUT_COLUMNS)}
+    initial = {"creepage": xi0, "approach_m": delta0, "rail_z_m": w_r0, "static_load_n": load}
+    return TransientResult(columns, wear_grid, work, initial, n_steps, dt_s)
