@@ -56,6 +56,9 @@ class ImpactRecords:
         pulse_start_s: time at which the pulse starts in every record, s.
         pulse_duration_s: pulse length T, s.
         peak_force_n: pulse peak F0, N.
+        force_settled_s: time after which the noise-free recorded force is exactly
+            zero (pulse end plus the anti-aliasing filter's half length), s; a
+            force window may close from here on.
     """
 
     time_s: np.ndarray
@@ -65,6 +68,7 @@ class ImpactRecords:
     pulse_start_s: float
     pulse_duration_s: float
     peak_force_n: float
+    force_settled_s: float = 0.0
 
 
 def half_sine_pulse(t_s: np.ndarray, start_s: float, duration_s: float, peak_n: float) -> np.ndarray:
@@ -213,4 +217,5 @@ def simulate_impact(
         pulse_start_s=float(t0),
         pulse_duration_s=float(pulse_duration_s),
         peak_force_n=float(peak_force_n),
+        force_settled_s=float(t0 + pulse_duration_s + (half + 1) * hf),
     )
