@@ -384,8 +384,10 @@ export function tableRows(item) {
 function renderTable(card, item) {
   const rows = tableRows(item);
   if (!rows) {
-    // The summary: a flat JSON object, shown as a definition list.
-    const data = item.meta && Object.keys(item.meta).length ? item.meta : item.arrays;
+    // The summary is the JSON that `railcorr run` prints, not an item
+    // envelope; an item without rows shows its meta.
+    const envelope = item.raw && "arrays" in item.raw && "meta" in item.raw;
+    const data = envelope ? item.meta : item.raw || item.meta;
     card.append(summaryList(data));
     return;
   }
@@ -429,7 +431,11 @@ function renderTable(card, item) {
 export function summaryList(data) {
   const dl = h("dl.summary");
   for (const [k, v] of Object.entries(data || {})) {
-    dl.append(h("dt", {}, withUnit(k)), h("dd", {}, v !== null && typeof v === "object" ? h("pre", {}, JSON.stringify(v, null, 2)) : fmt(v, 6)));
+    let value;
+    if (Array.isArray(v) && v.every((x) => typeof x !== "object")) value = v.map((x) => fmt(x, 5)).join(", ");
+    else if (v !== null && typeof v === "object") value = h("details", {}, h("summary", {}, Array.isArray(v) ? `${v.length} entries` : Object.keys(v).join(", ")), h("pre", {}, JSON.stringify(v, null, 2)));
+    else value = fmt(v, 6);
+    dl.append(h("dt", {}, withUnit(k)), h("dd", {}, value));
   }
   return dl;
 }
@@ -437,7 +443,12 @@ export function summaryList(data) {
 const RENDERERS = { frf: renderFrf, ods: renderOds, modes: renderModes, signals: renderSignals, spectrum: renderSpectrum, table: renderTable };
 
 /** Draw one result item (the JSON export of the API) into card. */
-export function renderItem(card, item, ctx = {}) {
+export function renderItem(card, rawItem, ctx = {}) {
+  // ctx.entry is the listing entry ({name, type, formats}); the summary's JSON
+  // is the bare summary, without the {name, type, meta, arrays} envelope.
+  const entry = ctx.entry || {};
+  const item = { arrays: {}, meta: {}, ...rawItem, name: rawItem.name || entry.name, type: entry.type || rawItem.type, raw: rawItem };
+  if (item.meta === null || typeof item.meta !== "object") item.meta = {};
   const fn = RENDERERS[item.type];
   if (!fn) {
     card.append(h("p.muted", {}, `No view for result type "${item.type}"; use the downloads.`));

@@ -4,7 +4,7 @@ import { api } from "../api.js";
 import { h, runLabel, withUnit, nameUnit, fmt } from "../util.js";
 import { plotDiv, draw, color, frfCurves, signalGroups } from "../plots.js";
 
-const COMPARABLE = new Set(["frf", "spectrum", "signals", "ods"]);
+const COMPARABLE = new Set(["frf", "spectrum", "signals", "ods", "modes", "table"]);
 
 export async function render(view, ctx) {
   const ids = (ctx.query.get("ids") || "").split(",").filter(Boolean);
@@ -17,7 +17,7 @@ export async function render(view, ctx) {
   const lists = await Promise.all(runs.map((r) => (r.status === "succeeded" ? api(`/runs/${r.id}/results`) : Promise.resolve([]))));
   // Items present in every run (same name and type) can be overlaid.
   const key = (e) => `${e.name}\u0000${e.type}`;
-  const common = lists[0].filter((e) => COMPARABLE.has(e.type) && lists.every((l) => l.some((o) => key(o) === key(e))));
+  const common = lists[0].filter((e) => e.name !== "summary" && COMPARABLE.has(e.type) && lists.every((l) => l.some((o) => key(o) === key(e))));
   view.append(h("ul.compare-runs", {}, ...runs.map((r, i) => h("li", {}, h("span.swatch", { style: `background:${color(i)}` }), h("a", { href: `#/runs/${r.id}` }, runLabel(r)), ` — ${r.status}`))));
   if (!common.length) {
     view.append(h("p.muted", {}, "These runs have no result in common that can be overlaid (FRFs, spectra, signals or ODS of the same name). Runs of the same kind can be compared."));
@@ -39,11 +39,17 @@ export async function render(view, ctx) {
   async function chooseItem() {
     const [name, type] = itemSel.value.split("\u0000");
     items = await Promise.all(runs.map((r) => fetchItem(r, name)));
+    for (const it of items) {
+      it.arrays = it.arrays || {};
+      it.meta = it.meta || {};
+    }
     const first = items[0];
     let options = [];
     if (type === "frf") options = (first.meta?.rows || [{ position: 1, direction: "" }]).map((r, i) => [String(i), `position ${r.position} ${r.direction || ""}`]);
     else if (type === "signals") options = signalGroups(first).groups.flatMap((g) => [...g.raw, ...g.band]).map((c) => [c, withUnit(c)]);
     else if (type === "spectrum") options = Object.keys(first.arrays).filter((k) => k !== "wavelength_m").map((c) => [c, withUnit(c)]);
+    else if (type === "modes") options = [["all", "all modes"], ...[...new Set(first.meta?.families || [])].map((f) => [f, `${f} modes`])];
+    else if (type === "table") options = [...new Set((first.meta?.rows || []).flatMap((r) => Object.keys(r)))].filter((k) => (first.meta.rows || []).every((r) => typeof r[k] === "number")).map((k) => [k, withUnit(k)]);
     else if (type === "ods") options = first.arrays.frequency_hz.map((f, i) => [String(i), `${fmt(f, 5)} Hz`]);
     sub.replaceChildren(...options.map(([v, t]) => h("option", { value: v }, t)));
     document.getElementById("cmp-sub-label").textContent = type === "frf" ? "Response" : type === "ods" ? "Frequency" : "Quantity";
@@ -69,6 +75,19 @@ export async function render(view, ctx) {
       draw(plot, items.map((it, i) => ({ x: it.arrays.wavelength_m.map((w) => w * 1000), y: it.arrays[v], type: "scatter", mode: "lines", name: runLabel(runs[i]), line: { color: color(i) } })), {
         title: { text: "Spectrum over wavelength" }, xaxis: { title: { text: "wavelength λ (mm)" } }, yaxis: { title: { text: withUnit(v) }, type: "log" },
       });
+    } else if (type === "modes") {
+      // Mode frequencies against their rank: how a constraint moves each family.
+      draw(plot, items.map((it, i) => {
+        const fam = it.meta?.families || [];
+        const f = it.arrays.frequency_hz.filter((_, k) => v === "all" || fam[k] === v);
+        return { x: f.map((_, k) => k + 1), y: f, type: "scatter", mode: "lines+markers", name: runLabel(runs[i]), line: { color: color(i) } };
+      }), { title: { text: `Mode frequencies${v === "all" ? "" : ` (${v})`}` }, xaxis: { title: { text: "mode number (-)" } }, yaxis: { title: { text: "natural frequency (Hz)" } } });
+    } else if (type === "table") {
+      const labelOf = (r) => Object.entries(r).filter(([, x]) => typeof x !== "number").map(([, x]) => (typeof x === "object" ? JSON.stringify(x) : x)).join(" ") || "";
+      draw(plot, items.map((it, i) => {
+        const rows = it.meta?.rows || [];
+        return { x: rows.map((r, k) => labelOf(r) || String(k + 1)), y: rows.map((r) => r[v]), type: "bar", name: runLabel(runs[i]), marker: { color: color(i) } };
+      }), { title: { text: nameUnit(v).label }, barmode: "group", xaxis: { title: { text: "row" }, type: "category" }, yaxis: { title: { text: withUnit(v) } } });
     } else if (type === "ods") {
       draw(plot, items.map((it, i) => {
         const k = Object.keys(it.arrays).find((a) => a.startsWith("values"));

@@ -86,7 +86,7 @@ export async function render(view, ctx) {
       try {
         const item = await api(`/runs/${run.id}/results/${encodeURIComponent(entry.name)}`, { query: { format: "json" } });
         if (mine !== generation) return;
-        renderItem(card, item, { run });
+        renderItem(card, item, { run, entry });
         // npy is one array per file: one link per array.
         const cell = downloads.querySelector(`td.formats[data-item="${CSS.escape(entry.name)}"]`);
         if (cell && entry.formats.includes("npy")) cell.replaceChildren(...downloadLinks(run, entry, Object.keys(item.arrays || {})));

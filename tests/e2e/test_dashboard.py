@@ -1,0 +1,312 @@
+"""End-to-end tests of the dashboard in a real browser against the real service.
+
+Each test drives the pages the way a user does (typing into the generated
+form, clicking), then checks what a user would see: progress reaching
+100 %, Plotly traces that hold numbers, messages next to the fields. Studies
+are kept tiny (coarse rig elements, low fmax) so each run takes seconds.
+Screenshots of every page go to tests/_artifacts/screenshots/.
+"""
+
+from __future__ import annotations
+
+import csv
+import importlib.util
+import io
+
+import pytest
+
+
+pytestmark = pytest.mark.browser
+
+#: A rig modal analysis that takes about a second: 2 cm elements, modes to 3 kHz.
+SMALL_RIG = {"element_length_m": "0.02"}
+
+
+def has_study(kind: str) -> bool:
+    return importlib.util.find_spec(f"railcorr.studies.{kind}") is not None
+
+
+def field(page, path: str):
+    return page.locator(f"[data-path='{path}']")
+
+
+def error_of(page, path: str) -> str:
+    """Text of the message shown next to the input of a field path."""
+    return page.locator(f".field:has(> [data-path='{path}']) .field-error").inner_text()
+
+
+def trace_points(page, selector: str) -> list[int]:
+    """Finite y values in each Plotly trace of the first plot matching selector."""
+    return page.evaluate(
+        """(sel) => {
+            const d = document.querySelector(sel);
+            if (!d || !d.data) return null;
+            const flat = (v) => Array.isArray(v) ? v.flat(3) : [];
+            return d.data.map(t => flat(t.y).filter(v => typeof v === 'number' && Number.isFinite(v)).length);
+        }""",
+        selector,
+    )
+
+
+def wait_succeeded(page, timeout_ms: int = 120_000) -> None:
+    """Wait on the run page until its live progress shows 100 % and succeeded."""
+    page.wait_for_function(
+        "() => { const b = document.querySelector('.run-head .badge');"
+        " if (b && (b.dataset.status === 'failed' || b.dataset.status === 'cancelled')) return true;"
+        " return b && b.dataset.status === 'succeeded'; }",
+        timeout=timeout_ms,
+    )
+    status = page.locator(".run-head .badge").get_attribute("data-status")
+    assert status == "succeeded", page.locator(".run-meta").inner_text()
+    assert page.locator(".run-head .pct").inner_text() == "100 %"
+    page.wait_for_selector("section.result .plot .main-svg, section.result table.data", timeout=30_000)
+
+
+def submit_form(page) -> str:
+    page.click("#submit")
+    page.wait_for_url("**/#/runs/*")
+    return page.url.rsplit("/", 1)[-1]
+
+
+def test_sign_in_wrong_token_then_right_then_sign_out(page, service, helpers):
+    page.goto(service.base_url + "/")
+    page.wait_for_selector("#token")
+    page.fill("#token", "rc_not-a-real-token")
+    page.click("form.login button[type=submit]")
+    page.wait_for_selector("#token-error:not([hidden])")
+    assert "wrong or has expired" in page.inner_text("#token-error")
+    helpers.shot(page, "login")
+    page.fill("#token", service.token)
+    page.click("form.login button[type=submit]")
+    page.wait_for_selector("h1:has-text('Queue')")
+    assert page.is_visible("#nav")
+    # The token is kept for the tab only (sessionStorage), not in localStorage.
+    assert page.evaluate("sessionStorage.getItem('railcorr.token')") == service.token
+    assert page.evaluate("localStorage.length") == 0
+    page.click("#sign-out")
+    page.wait_for_selector("#token")
+    assert "signed out" in page.inner_text("#token-error")
+    assert page.evaluate("sessionStorage.getItem('railcorr.token')") is None
+
+
+def test_bad_fields_show_client_and_server_messages(page, service, helpers):
+    helpers.sign_in(page, service)
+    page.goto(service.base_url + "/#/new")
+    field(page, "kind").select_option("vehicle_track")
+    # Client side, as you type: the bound and the unit from the schema.
+    field(page, "speed_kmh").fill("900")
+    assert error_of(page, "speed_kmh") == "must be at most 500 km/h"
+    field(page, "speed_kmh").fill("abc")
+    assert "not a number" in error_of(page, "speed_kmh")
+    field(page, "speed_kmh").fill("140")
+    assert error_of(page, "speed_kmh") == ""
+    # The longitudinal constraint: preset names plus "custom..." revealing its inputs.
+    options = page.locator("[data-path='model.longitudinal.__select'] option").all_inner_texts()
+    assert options[:5] == ["degraded", "nominal", "type-I", "type-II", "type-III"] and options[-1].startswith("custom")
+    assert field(page, "model.longitudinal.stiffness_n_per_m").count() == 0
+    field(page, "model.longitudinal.__select").select_option("__custom__")
+    field(page, "model.longitudinal.stiffness_n_per_m").fill("-5")
+    assert error_of(page, "model.longitudinal.stiffness_n_per_m") == "must be at least 0 N/m"
+    # Submitting with a client-side error sends nothing and says why.
+    page.click("#submit")
+    assert "needs attention" in page.inner_text(".submit-status")
+    assert "/#/new" in page.url
+    field(page, "model.longitudinal.stiffness_n_per_m").fill("1e8")
+    # A rule only the server knows (traction below friction): its 422 message
+    # lands next to the field it names.
+    field(page, "traction_coefficient").fill("0.5")
+    assert error_of(page, "traction_coefficient") == ""
+    page.click("#submit")
+    page.wait_for_selector(".field:has(> [data-path='traction_coefficient']) .field-error:not(:empty)")
+    assert "friction_coefficient" in error_of(page, "traction_coefficient")
+    assert "did not accept" in page.inner_text(".submit-status")
+    helpers.shot(page, "new-study-errors")
+
+
+def test_modal_study_from_form_modes_table_and_shape(page, service, helpers):
+    helpers.sign_in(page, service)
+    page.goto(service.base_url + "/#/new")
+    field(page, "kind").select_option("modal")
+    field(page, "model.preset").select_option("paper-rig")
+    field(page, "model.element_length_m").fill(SMALL_RIG["element_length_m"])
+    field(page, "fmax_hz").fill("3000")
+    helpers.shot(page, "new-study")
+    submit_form(page)
+    wait_succeeded(page)
+    rows = page.locator("table.modes tbody tr")
+    assert rows.count() > 5
+    # Frequencies ascend down the table (the solver sorts them).
+    freqs = [float(t) for t in page.locator("table.modes tbody tr td:nth-child(2)").all_inner_texts()]
+    assert freqs == sorted(freqs) and freqs[0] > 0
+    rows.nth(2).click()
+    page.wait_for_function("() => document.querySelector('.plot[data-kind=mode-shape]')?.layout?.title?.text?.startsWith('Mode 3')")
+    counts = trace_points(page, ".plot[data-kind=mode-shape]")
+    assert counts is not None and len(counts) == 3 and all(n > 0 for n in counts)
+    # Keyboard: a focused row is drawn with Enter.
+    rows.nth(0).focus()
+    page.keyboard.press("Enter")
+    page.wait_for_function("() => document.querySelector('.plot[data-kind=mode-shape]').layout.title.text.startsWith('Mode 1')")
+    assert "Solver version" in page.inner_text(".run-meta")
+    helpers.shot(page, "run-modal")
+
+
+def test_download_csv_of_a_result(page, service, helpers):
+    run_id = service.submit({"kind": "modal", "model": {"preset": "paper-rig", "element_length_m": 0.02}, "fmax_hz": 2000})
+    assert service.wait(run_id)["status"] == "succeeded"
+    helpers.sign_in(page, service)
+    page.goto(f"{service.base_url}/#/runs/{run_id}")
+    link = page.locator("td.formats[data-item=modes] a[data-format=csv]")
+    link.wait_for()
+    with page.expect_download() as info:
+        link.click()
+    download = info.value
+    assert download.suggested_filename.endswith(".csv")
+    text = open(download.path(), encoding="utf-8").read()
+    table = list(csv.reader(io.StringIO(text)))
+    # A header and one line per mode at least.
+    assert len(table) > 2 and any("frequency" in cell for cell in table[0])
+
+
+@pytest.mark.skipif(not has_study("hammer"), reason="the hammer study (railcorr.studies.hammer) is not in the solver yet")
+def test_hammer_test_from_form_frf_ods_and_download(page, service, helpers):
+    helpers.sign_in(page, service)
+    page.goto(service.base_url + "/#/new")
+    field(page, "kind").select_option("hammer")
+    field(page, "model.preset").select_option("paper-rig")
+    field(page, "model.element_length_m").fill(SMALL_RIG["element_length_m"])
+    field(page, "fmax_hz").fill("2000")
+    field(page, "impact_count").fill("1")
+    field(page, "sample_rate_hz").fill("8192")
+    field(page, "record_duration_s").fill("0.1")
+    submit_form(page)
+    wait_succeeded(page)
+    page.wait_for_selector(".plot[data-kind=frf-magnitude] .main-svg")
+    counts = trace_points(page, ".plot[data-kind=frf-magnitude]")
+    assert counts and counts[0] > 10
+    assert page.evaluate("document.querySelector('.plot[data-kind=frf-magnitude]').layout.xaxis.type") == "log"
+    assert "dB re 1 m/N" in page.evaluate("document.querySelector('.plot[data-kind=frf-magnitude]').layout.yaxis.title.text")
+    assert trace_points(page, ".plot[data-kind=frf-phase]")[0] > 10
+    # Another response position redraws the curves.
+    select = page.locator("section.result[data-type=frf] select").first
+    values = select.locator("option").evaluate_all("os => os.map(o => o.value)")
+    before = page.evaluate("document.querySelector('.plot[data-kind=frf-magnitude]').data[0].name")
+    select.select_option(values[-1])
+    after = page.evaluate("document.querySelector('.plot[data-kind=frf-magnitude]').data[0].name")
+    assert before != after
+    if page.locator(".plot[data-kind=ods]").count():
+        slider = page.locator("section.result[data-type=ods] input[type=range]")
+        slider.fill("3")
+        title = page.evaluate("document.querySelector('.plot[data-kind=ods]').layout.title.text")
+        assert title.startswith("ODS at")
+        page.click("section.result[data-type=ods] button:has-text('Play')")
+        page.wait_for_timeout(500)
+        assert page.evaluate("document.querySelector('.plot[data-kind=ods]').layout.title.text") != title
+        page.click("section.result[data-type=ods] button:has-text('Pause')")
+    helpers.shot(page, "run-hammer")
+    link = page.locator("td.formats a[data-format=csv]").first
+    with page.expect_download() as info:
+        link.click()
+    assert info.value.suggested_filename.endswith(".csv")
+
+
+@pytest.mark.skipif(not has_study("vehicle_track"), reason="the vehicle-track study (railcorr.studies.vehicle_track) is not in the solver yet")
+def test_vehicle_track_study_from_form_signals_and_spectrum(page, service, helpers):
+    helpers.sign_in(page, service)
+    page.goto(service.base_url + "/#/new")
+    field(page, "kind").select_option("vehicle_track")
+    # Small: a short track, coarse elements, few modes, a short roll.
+    field(page, "model.span_count").fill("8")
+    field(page, "model.element_length_m").fill("0.01")
+    field(page, "model.coarse_element_length_m").fill("0.1")
+    field(page, "mode_fmax_hz").fill("1500")
+    field(page, "run_length_m").fill("0.3")
+    field(page, "time_step_s").fill("1e-5")
+    submit_form(page)
+    wait_succeeded(page, timeout_ms=180_000)
+    page.wait_for_selector(".plot[data-kind=signals] .main-svg")
+    plots = page.locator(".plot[data-kind=signals]")
+    assert plots.count() >= 1
+    for i in range(plots.count()):
+        counts = page.evaluate(
+            "(i) => document.querySelectorAll('.plot[data-kind=signals]')[i].data.map(t => t.y.filter(Number.isFinite).length)", i
+        )
+        assert counts and all(n > 0 for n in counts)
+    if page.locator(".plot[data-kind=spectrum]").count():
+        assert trace_points(page, ".plot[data-kind=spectrum]")[0] > 0
+        assert "wavelength" in page.evaluate("document.querySelector('.plot[data-kind=spectrum]').layout.xaxis.title.text")
+    helpers.shot(page, "run-vehicle-track")
+
+
+def test_queue_live_progress_cancel_and_retry(page, service, helpers):
+    helpers.sign_in(page, service)
+    page.goto(service.base_url + "/#/queue")
+    page.wait_for_selector("span.live:has-text('live')")
+    # Submitted by REST while the page is open: the row must appear and reach
+    # 100 % by the event stream alone (no reload).
+    first = service.submit({"kind": "modal", "model": {"preset": "paper-rig", "element_length_m": 0.01}, "fmax_hz": 4000})
+    second = service.submit({"kind": "modal", "model": {"preset": "paper-rig", "element_length_m": 0.02}, "fmax_hz": 1000})
+    row2 = page.locator(f"tr[data-run-id='{second}']")
+    row2.wait_for()
+    # The second waits behind the first (one worker): cancel it while queued.
+    if row2.get_attribute("data-status") == "queued":
+        row2.locator("button.cancel").click()
+        page.wait_for_selector(f"tr[data-run-id='{second}'][data-status=cancelled]")
+        page.locator(f"tr[data-run-id='{second}'] button.retry").click()
+        page.wait_for_selector(f"tr[data-run-id='{second}'][data-status=queued], tr[data-run-id='{second}'][data-status=running], tr[data-run-id='{second}'][data-status=succeeded]")
+    page.wait_for_selector(f"tr[data-run-id='{first}'][data-status=succeeded]", timeout=120_000)
+    assert page.locator(f"tr[data-run-id='{first}'] .pct").inner_text() == "100 %"
+    page.wait_for_selector(f"tr[data-run-id='{second}'][data-status=succeeded]", timeout=120_000)
+    helpers.shot(page, "queue")
+
+
+def test_archive_search_tags_and_compare_two_runs(page, service, helpers):
+    ids = [
+        service.submit({"kind": "modal", "model": {"preset": "paper-rig", "constraint": c, "element_length_m": 0.02}, "fmax_hz": 2500}, tags=[f"cmp-type-{c}"])
+        for c in (1, 5)
+    ]
+    for run_id in ids:
+        assert service.wait(run_id)["status"] == "succeeded"
+    helpers.sign_in(page, service)
+    page.goto(service.base_url + "/#/archive")
+    # Search by parameter value: only the type-1 run matches.
+    page.fill("#f-param", "model.constraint=1")
+    page.fill("#f-tag", "cmp-type-1")
+    page.click("form.filters button[type=submit]")
+    page.wait_for_function("() => document.querySelectorAll('table.archive tbody tr[data-run-id]').length === 1")
+    assert page.locator("table.archive tbody tr[data-run-id]").get_attribute("data-run-id") == ids[0]
+    # Editing a tag is saved on the server.
+    tags = page.locator(f"tr[data-run-id='{ids[0]}'] input.tags-input")
+    tags.fill("cmp-type-1, reviewed")
+    tags.press("Enter")
+    page.wait_for_selector(f"tr[data-run-id='{ids[0]}'] .save-state:has-text('saved')")
+    assert service.request("GET", f"/runs/{ids[0]}")["tags"] == ["cmp-type-1", "reviewed"]
+    # Both runs, selected and overlaid.
+    page.click("form.filters button[type=reset]")
+    page.select_option("#f-kind", "modal")
+    page.click("form.filters button[type=submit]")
+    for run_id in ids:
+        page.locator(f"tr[data-run-id='{run_id}'] input[type=checkbox]").check()
+    helpers.shot(page, "archive")
+    page.click("#compare")
+    page.wait_for_selector(".plot[data-kind=compare] .main-svg")
+    names = page.evaluate("document.querySelector('.plot[data-kind=compare]').data.map(t => t.name)")
+    assert len(names) == 2 and all(run_id[:8] in name for run_id, name in zip(ids, names))
+    counts = trace_points(page, ".plot[data-kind=compare]")
+    assert all(n > 0 for n in counts)
+    assert page.evaluate("document.querySelector('.plot[data-kind=compare]').layout.showlegend") is True
+    helpers.shot(page, "compare")
+
+
+def test_narrow_screen_has_no_sideways_scroll(page, service, helpers):
+    run_id = service.submit({"kind": "modal", "model": {"preset": "paper-rig", "element_length_m": 0.02}, "fmax_hz": 2000})
+    service.wait(run_id)
+    page.set_viewport_size({"width": 400, "height": 800})
+    helpers.sign_in(page, service)
+    for name, route in [("narrow-queue", "/#/queue"), ("narrow-new-study", "/#/new"), ("narrow-run", f"/#/runs/{run_id}")]:
+        page.goto(service.base_url + route)
+        page.wait_for_selector("main h1")
+        page.wait_for_timeout(500)
+        # The page fits the width: nothing sticks out sideways.
+        width = page.evaluate("document.documentElement.scrollWidth")
+        assert width <= 400, f"{route} is {width} px wide"
+        helpers.shot(page, name)
