@@ -34,9 +34,10 @@ import scipy.sparse.linalg as spla
 from ..fe.model import FAMILY_NAMES
 
 #: Modes below this frequency are rigid-body modes of a free structure, Hz.
-#: The softest real mode of the presets (the type-1 rig rail bouncing on its
-#: styrofoam blocks) is well above 1 Hz.
-RIGID_BODY_HZ = 0.5
+#: Round-off leaves rigid-body eigenvalues at |f| ~ 1e-3 Hz on the presets;
+#: their softest real mode (the type-1 rig rail sliding on its styrofoam
+#: blocks, about 1.5 Hz) is well above.
+RIGID_BODY_HZ = 0.1
 #: Below this size the dense solver is used (cheaper than ARPACK).
 DENSE_LIMIT = 600
 
