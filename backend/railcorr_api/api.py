@@ -112,6 +112,10 @@ def create_app(settings: Settings | None = None, enqueue: Callable[[str, int], N
         finally:
             session.close()
 
+    # scope="function": the commit happens before the response is sent, so a
+    # client's next request always sees its previous change.
+    session_dep = Depends(get_session, scope="function")
+
     def _user(session: Session, token: str | None) -> User:
         user = user_for_token(session, token or "")
         if user is None:
@@ -123,13 +127,13 @@ def create_app(settings: Settings | None = None, enqueue: Callable[[str, int], N
         scheme, _, value = header.partition(" ")
         return value.strip() if scheme.lower() == "bearer" else None
 
-    def current_user(request: Request, session: Session = Depends(get_session)) -> User:
+    def current_user(request: Request, session: Session = session_dep) -> User:
         return _user(session, _bearer(request))
 
     def current_user_or_query(
         request: Request,
         token: str | None = Query(None, description="API token, for EventSource and download links that cannot set headers."),
-        session: Session = Depends(get_session),
+        session: Session = session_dep,
     ) -> User:
         return _user(session, _bearer(request) or token)
 
@@ -200,7 +204,7 @@ def create_app(settings: Settings | None = None, enqueue: Callable[[str, int], N
     @app.post("/api/studies", status_code=201, response_model=schemas.StudyOut, tags=["studies"],
               responses={**ERRORS, **INVALID}, summary="Create a study (a named group of runs)")
     def create_study(body: schemas.StudyCreate, user: User = Depends(current_user),
-                     session: Session = Depends(get_session)) -> dict[str, Any]:
+                     session: Session = session_dep) -> dict[str, Any]:
         study = Study(team_id=user.team_id, name=body.name, description=body.description)
         session.add(study)
         session.flush()
@@ -208,13 +212,13 @@ def create_app(settings: Settings | None = None, enqueue: Callable[[str, int], N
 
     @app.get("/api/studies", response_model=list[schemas.StudyOut], tags=["studies"], responses=ERRORS,
              summary="The team's studies, newest first")
-    def list_studies(user: User = Depends(current_user), session: Session = Depends(get_session)) -> list[dict[str, Any]]:
+    def list_studies(user: User = Depends(current_user), session: Session = session_dep) -> list[dict[str, Any]]:
         rows = session.scalars(select(Study).where(Study.team_id == user.team_id).order_by(Study.created_at.desc()))
         return [service.study_to_dict(session, s) for s in rows]
 
     @app.get("/api/studies/{study_id}", response_model=schemas.StudyOut, tags=["studies"], responses=ERRORS,
              summary="One study")
-    def get_study(study_id: str, user: User = Depends(current_user), session: Session = Depends(get_session)):
+    def get_study(study_id: str, user: User = Depends(current_user), session: Session = session_dep):
         study = session.get(Study, study_id)
         if study is None or study.team_id != user.team_id:
             raise service.NotFound(f"study {study_id}")
@@ -224,7 +228,7 @@ def create_app(settings: Settings | None = None, enqueue: Callable[[str, int], N
     @app.post("/api/runs", status_code=202, response_model=schemas.RunAccepted, tags=["runs"],
               responses={**ERRORS, **INVALID}, summary="Submit a study run")
     def submit_run(body: schemas.RunCreate, user: User = Depends(current_user),
-                   session: Session = Depends(get_session)) -> dict[str, Any]:
+                   session: Session = session_dep) -> dict[str, Any]:
         study = _parse(body.spec)
         if study.kind == "sweep":
             raise _invalid([{"field": "kind", "message": "a sweep is submitted with POST /api/sweeps"}])
@@ -250,7 +254,7 @@ def create_app(settings: Settings | None = None, enqueue: Callable[[str, int], N
         limit: int = Query(50, ge=1, le=500, description="Page size (1 to 500)."),
         offset: int = Query(0, ge=0, description="Runs skipped before the page."),
         user: User = Depends(current_user),
-        session: Session = Depends(get_session),
+        session: Session = session_dep,
     ) -> dict[str, Any]:
         try:
             rows, total = service.list_runs(
@@ -263,25 +267,25 @@ def create_app(settings: Settings | None = None, enqueue: Callable[[str, int], N
         return {"items": [service.run_to_dict(r) for r in rows], "total": total}
 
     @app.get("/api/runs/{run_id}", response_model=schemas.RunOut, tags=["runs"], responses=ERRORS, summary="One run")
-    def get_run(run_id: str, user: User = Depends(current_user), session: Session = Depends(get_session)):
+    def get_run(run_id: str, user: User = Depends(current_user), session: Session = session_dep):
         return service.run_to_dict(service.get_run(session, user.team_id, run_id))
 
     @app.patch("/api/runs/{run_id}", response_model=schemas.RunOut, tags=["runs"], responses={**ERRORS, **INVALID},
                summary="Replace tags and/or notes")
     def patch_run(run_id: str, body: schemas.RunPatch, user: User = Depends(current_user),
-                  session: Session = Depends(get_session)):
+                  session: Session = session_dep):
         return service.run_to_dict(service.patch_run(session, user.team_id, run_id, body.tags, body.notes))
 
     @app.post("/api/runs/{run_id}/cancel", response_model=schemas.RunOut, tags=["runs"], responses=ERRORS,
               summary="Cancel a queued or running run (a final one is returned unchanged)")
-    def cancel_run(run_id: str, user: User = Depends(current_user), session: Session = Depends(get_session)):
+    def cancel_run(run_id: str, user: User = Depends(current_user), session: Session = session_dep):
         run = service.cancel_run(session, user.team_id, run_id)
         return service.run_to_dict(run)
 
     @app.post("/api/runs/{run_id}/retry", response_model=schemas.RunOut, tags=["runs"],
               responses={**ERRORS, 409: {"model": schemas.MessageBody, "description": "The run is not failed or cancelled."}},
               summary="Queue a failed or cancelled run again (same id, next attempt)")
-    def retry_run(run_id: str, user: User = Depends(current_user), session: Session = Depends(get_session)):
+    def retry_run(run_id: str, user: User = Depends(current_user), session: Session = session_dep):
         run = service.retry_run(session, user.team_id, run_id)
         session.commit()
         _send(run.id, run.attempts)
@@ -290,7 +294,7 @@ def create_app(settings: Settings | None = None, enqueue: Callable[[str, int], N
     # --------------------------------------------------------------- results
     @app.get("/api/runs/{run_id}/results", response_model=list[schemas.ResultInfo], tags=["results"],
              responses=ERRORS, summary="Result items of a run")
-    def list_results(run_id: str, user: User = Depends(current_user_or_query), session: Session = Depends(get_session)):
+    def list_results(run_id: str, user: User = Depends(current_user_or_query), session: Session = session_dep):
         run = service.get_run(session, user.team_id, run_id)
         return service.list_results(session, run)
 
@@ -306,7 +310,7 @@ def create_app(settings: Settings | None = None, enqueue: Callable[[str, int], N
         format: str = Query("json", pattern="^(json|csv|npy|uff)$", description="json, csv, npy or uff."),
         array: str | None = Query(None, description="npy only: the array to download (else every array as .npz)."),
         user: User = Depends(current_user_or_query),
-        session: Session = Depends(get_session),
+        session: Session = session_dep,
     ) -> Response:
         run = service.get_run(session, user.team_id, run_id)
         if name == service.SUMMARY_ITEM:
@@ -338,7 +342,7 @@ def create_app(settings: Settings | None = None, enqueue: Callable[[str, int], N
     @app.post("/api/sweeps", status_code=202, response_model=schemas.SweepAccepted, tags=["sweeps"],
               responses={**ERRORS, **INVALID}, summary="Submit a sweep: one run per grid point")
     def submit_sweep(body: schemas.SweepCreate, user: User = Depends(current_user),
-                     session: Session = Depends(get_session)) -> dict[str, Any]:
+                     session: Session = session_dep) -> dict[str, Any]:
         study = _parse(body.spec)
         if study.kind != "sweep":
             raise _invalid([{"field": "kind", "message": "must be 'sweep' (single studies go to POST /api/runs)"}])
@@ -351,13 +355,13 @@ def create_app(settings: Settings | None = None, enqueue: Callable[[str, int], N
 
     @app.get("/api/sweeps", response_model=list[schemas.SweepOut], tags=["sweeps"], responses=ERRORS,
              summary="The team's sweeps, newest first (without points)")
-    def list_sweeps(user: User = Depends(current_user), session: Session = Depends(get_session)):
+    def list_sweeps(user: User = Depends(current_user), session: Session = session_dep):
         rows = session.scalars(select(Sweep).where(Sweep.team_id == user.team_id).order_by(Sweep.created_at.desc()))
         return [service.sweep_to_dict(session, s, with_points=False) for s in rows]
 
     @app.get("/api/sweeps/{sweep_id}", response_model=schemas.SweepOut, tags=["sweeps"], responses=ERRORS,
              summary="One sweep with its points and its table of scalar results")
-    def get_sweep(sweep_id: str, user: User = Depends(current_user), session: Session = Depends(get_session)):
+    def get_sweep(sweep_id: str, user: User = Depends(current_user), session: Session = session_dep):
         return service.sweep_to_dict(session, service.get_sweep(session, user.team_id, sweep_id))
 
     # ---------------------------------------------------------------- events
