@@ -127,9 +127,11 @@ def test_beam_on_winkler_foundation_cut_on_and_dispersion():
     f, *_ = frequencies(s, 600.0)
     n = np.arange(1, 8)
     ref = tb.winkler_ss_hz(n, L, E, sec.second_moment_y_m4, RHO, sec.area_m2, kf)
-    # Discrete springs instead of a continuous foundation: error ~ (a h)^2 / 12
-    # in the foundation term, < 1e-4 here; 3e-4.
-    np.testing.assert_allclose(f[:7], ref, rtol=3e-4)
+    # The reference is Euler-Bernoulli; the FE beam also has shear and rotary
+    # inertia, which lower the bending term of mode n by about
+    # (n pi r / L)^2 (1 + E / kappa G) / 2 = 9e-4 at n = 7 (measured 7e-4);
+    # the discrete springs add < 1e-4. So 1.5e-3.
+    np.testing.assert_allclose(f[:7], ref, rtol=1.5e-3)
     assert np.all(f[:7] > cut_on)  # no mode below cut-on
 
 
