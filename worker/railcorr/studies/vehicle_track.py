@@ -1,0 +1,246 @@
+"""Steps 1 and 4 of the methodology: the rolling wheel, its forces and the wear it leaves.
+
+``run`` (kind ``vehicle_track``) builds the track (``railcorr.models``), its
+modes up to ``mode_fmax_hz`` (``railcorr.solvers.modal``), reduces it
+(:func:`railcorr.solvers.transient.reduction_from_modes`), rolls the wheel
+from position O over ``run_length_m`` (:func:`~railcorr.solvers.transient.simulate`)
+and post-processes forces and wear (:mod:`railcorr.post.corrugation`,
+:mod:`railcorr.post.wear`). ``run_comparison`` (kind
+``constraint_comparison``) does this once per longitudinal constraint and
+ranks them by the fluctuation of the longitudinal force.
+
+Analysis window: the first ``SETTLE_M`` after O (the wheel's start-up) and
+the last ``END_MARGIN_M`` (rail points there have not crossed the whole
+patch yet) are left out of fluctuations and spectra; the full histories are
+still in the result items.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from ..contact.hertz import RAIL_54E1_CROWN_RADIUS_M, wheel_rail_hertz
+from ..models.vehicle import vehicle_parameters
+from ..post.corrugation import bandpass, dominant_peaks, fluctuation_rms, match_modes, resample_uniform, wavelength_psd
+from ..post.wear import differential_wear_m, wear_depth_m
+from ..results import ResultItem, StudyResult
+from ..solvers.transient import ContactParameters, WearGrid, reduction_from_modes, simulate
+from . import Progress, ShouldStop, check_stop, scaled
+
+#: Distance after O left out of the analysis (wheel start-up), m.
+SETTLE_M = 0.1
+#: Distance before the end of the run left out (patch not yet fully crossed), m.
+END_MARGIN_M = 0.02
+#: Sampling step of the analysed signals and of the wear grid along x, m.
+SAMPLE_M = 0.5e-3
+#: Sampling step of the mode-shape tables along the rail, m.
+SHAPE_GRID_M = 1e-3
+#: Modes whose railhead-top shapes (x and z) stay below this fraction of the
+#: largest one along the run are not excited by the wheel (lateral and torsion
+#: modes of the symmetric rail) and are dropped from the time stepping.
+PARTICIPATION_FLOOR = 1e-6
+
+
+def _constraint_label(constraint: Any) -> str:
+    if isinstance(constraint, str):
+        return constraint
+    k = constraint.stiffness_n_per_m
+    c = constraint.damping_ns_per_m
+    return f"custom-{k:.3g}N_per_m-{c:.3g}Ns_per_m"
+
+
+def _reduce(model, modal, x_start_m: float, x_end_m: float, fmax_hz: float):
+    reduction = reduction_from_modes(
+        modal.frequency_hz, modal.shapes, model.C, model.displacement_operator, x_start_m, x_end_m,
+        SHAPE_GRID_M, loss_factor=model.loss_factor,
+    )
+    size = np.maximum(np.abs(reduction.shapes_z).max(axis=0), np.abs(reduction.shapes_x).max(axis=0))
+    keep = size > PARTICIPATION_FLOOR * size.max()
+    reduction = reduction.truncated(np.inf) if keep.all() else _subset(reduction, keep)
+    reduction.info.update({"modes_total": int(len(modal.frequency_hz)), "modes_kept": int(keep.sum()),
+                           "mode_fmax_hz": fmax_hz})
+    return reduction
+
+
+def _subset(reduction, keep):
+    from ..solvers.transient import TrackReduction
+
+    return TrackReduction(
+        reduction.x_grid_m,
+        np.ascontiguousarray(reduction.shapes_z[:, keep]),
+        np.ascontiguousarray(reduction.shapes_x[:, keep]),
+        reduction.omega2[keep].copy(),
+        np.ascontiguousarray(reduction.modal_damping[np.ix_(keep, keep)]),
+        reduction.diag_damping[keep].copy(),
+        dict(reduction.info),
+    )
+
+
+def simulate_track(study, model_spec, progress: Progress, should_stop: ShouldStop) -> dict[str, Any]:
+    """Build, reduce, roll and post-process one track; returns summary blocks, items and raw parts."""
+    from ..models import build_model
+    from ..solvers.modal import modal_analysis
+
+    progress(0.0, "assembling")
+    model = build_model(model_spec)
+    check_stop(should_stop)
+    modal = modal_analysis(model, study.mode_fmax_hz, progress=scaled(progress, 0.02, 0.3))
+    check_stop(should_stop)
+    x0 = float(model.origin_x_m)
+    run = float(study.run_length_m)
+    lo, hi = model.rail_x_range_m
+    margin = 0.05
+    if x0 + run + margin > hi:
+        raise ValueError(f"run_length_m: the run must end {margin} m before the rail end at {hi - x0:.3f} m from O")
+    track = _reduce(model, modal, max(lo, x0 - margin), x0 + run + margin, study.mode_fmax_hz)
+    progress(0.32, "reducing the track")
+
+    veh = vehicle_parameters(study.vehicle, study.traction_coefficient)
+    spec = model_spec
+    e, nu = spec.young_modulus_pa, spec.poisson_ratio
+    hertz = wheel_rail_hertz(study.vehicle.wheel_radius_m, RAIL_54E1_CROWN_RADIUS_M, e, nu)
+    contact = ContactParameters(hertz, study.friction_coefficient, e / (2 * (1 + nu)), nu)
+    b_static = hertz.semi_axes_m(veh.static_wheel_load_n)[1]
+    grid = WearGrid(x0, SAMPLE_M, int(np.floor(run / SAMPLE_M)) + 1, np.linspace(-b_static, b_static, 11))
+    speed = study.speed_m_per_s
+    res = simulate(track, veh, contact, speed, x0, run, study.time_step_s, wear_grid=grid,
+                   progress=scaled(progress, 0.32, 0.95), should_stop=should_stop)
+    progress(0.95, "post-processing")
+
+    # --- signals over distance from O, resampled uniformly
+    x_rel = res["x_m"] - x0
+    a0, a1 = SETTLE_M, run - END_MARGIN_M
+    xs, normal = resample_uniform(x_rel, res["normal_force_n"], SAMPLE_M, a0, a1)
+    _, longitudinal = resample_uniform(x_rel, res["longitudinal_force_n"], SAMPLE_M, a0, a1)
+    _, creep = resample_uniform(x_rel, res["creepage"], SAMPLE_M, a0, a1)
+    work_centre = res.frictional_work_j_per_m2[len(grid.y_m) // 2]
+    wear_all = wear_depth_m(work_centre, study.wear_coefficient_m2_per_n)
+    xw = grid.x_m - x0
+    sel = (xw >= a0 - 1e-12) & (xw <= a1 + 1e-12)
+    xw, wear = xw[sel], wear_all[sel]
+    diff = differential_wear_m(wear, SAMPLE_M)
+    bp = {
+        "normal": bandpass(normal, SAMPLE_M),
+        "longitudinal": bandpass(longitudinal, SAMPLE_M),
+        "wear": bandpass(diff, SAMPLE_M),
+    }
+    lam, psd_n = wavelength_psd(bp["normal"], SAMPLE_M)
+    _, psd_l = wavelength_psd(bp["longitudinal"], SAMPLE_M)
+    lam_w, psd_w = wavelength_psd(bp["wear"], SAMPLE_M)
+    peaks_l = dominant_peaks(lam, psd_l, speed)
+    peaks_n = dominant_peaks(lam, psd_n, speed)
+    peaks_w = dominant_peaks(lam_w, psd_w, speed)
+    matches = match_modes(peaks_l, modal.frequency_hz, modal.families)
+    blocks = {
+        "longitudinal_force": {"mean_n": float(np.mean(longitudinal)),
+                               "fluctuation_rms_n": fluctuation_rms(longitudinal, SAMPLE_M), "peaks": peaks_l},
+        "normal_force": {"mean_n": float(np.mean(normal)), "fluctuation_rms_n": fluctuation_rms(normal, SAMPLE_M),
+                         "peaks": peaks_n},
+        "wear": {"mean_m": float(np.mean(wear)), "fluctuation_rms_m": fluctuation_rms(diff, SAMPLE_M), "peaks": peaks_w},
+    }
+    signals = {
+        "x_m": xs,
+        "normal_force_n": normal,
+        "longitudinal_force_n": longitudinal,
+        "normal_force_bandpassed_n": bp["normal"],
+        "longitudinal_force_bandpassed_n": bp["longitudinal"],
+        "creepage": creep,
+    }
+    wear_arrays = {
+        "x_m": xw,
+        "wear_m": wear,
+        "differential_wear_m": diff,
+        "differential_wear_bandpassed_m": bp["wear"],
+    }
+    spectrum = {
+        "wavelength_m": lam,
+        "normal_force_psd_n2_m": psd_n,
+        "longitudinal_force_psd_n2_m": psd_l,
+        "differential_wear_psd_m2_m": np.interp(lam, lam_w[::-1], psd_w[::-1]) if len(lam_w) != len(lam) else psd_w,
+    }
+    lf = [f for f, fam in zip(modal.frequency_hz, modal.families) if fam == "longitudinal"]
+    return {
+        "blocks": blocks, "matches": matches, "signals": signals, "wear": wear_arrays, "spectrum": spectrum,
+        "wear_map": {"x_m": grid.x_m - x0, "y_m": grid.y_m,
+                     "wear_m": wear_depth_m(res.frictional_work_j_per_m2, study.wear_coefficient_m2_per_n)},
+        "longitudinal_modes_hz": np.asarray(lf), "transient": res, "track": track, "model": model,
+        "modal": modal,
+    }
+
+
+def _items(parts: dict[str, Any], suffix: str = "") -> list[ResultItem]:
+    sig_cols = [k for k in parts["signals"] if k != "x_m"]
+    wear_cols = [k for k in parts["wear"] if k != "x_m"]
+    items = [
+        ResultItem(f"contact_forces{suffix}", "signals", dict(parts["signals"]),
+                   {"axis": "x_m", "columns": sig_cols,
+                    "description": "Contact forces on the wheel along the rail from position O (x_m), raw and "
+                                   "20-80 mm band-passed; creepage = (wheel - railhead surface velocity) / V."}),
+        ResultItem(f"wear{suffix}", "signals", dict(parts["wear"]),
+                   {"axis": "x_m", "columns": wear_cols,
+                    "description": "Rail wear depth on the running-band centre line (paper Eq. 1), initial "
+                                   "differential wear (wear minus its > 200 mm trend) and its 20-80 mm band-pass."}),
+    ]
+    return items
+
+
+def run(study, progress: Progress, should_stop: ShouldStop) -> StudyResult:
+    """Kind ``vehicle_track``: one wheel over ``study.model`` (see the module docstring)."""
+    parts = simulate_track(study, study.model, progress, should_stop)
+    items = _items(parts)
+    peaks_meta = {"longitudinal_force": parts["blocks"]["longitudinal_force"]["peaks"],
+                  "normal_force": parts["blocks"]["normal_force"]["peaks"],
+                  "wear": parts["blocks"]["wear"]["peaks"]}
+    items.append(ResultItem("spectrum", "spectrum", dict(parts["spectrum"]),
+                            {"axis": "wavelength_m", "columns": [k for k in parts["spectrum"] if k != "wavelength_m"],
+                             "peaks": peaks_meta, "speed_m_per_s": study.speed_m_per_s,
+                             "longitudinal_modes_hz": parts["longitudinal_modes_hz"].tolist(),
+                             "description": "Welch PSD over wavelength of the band-passed signals."}))
+    items.append(ResultItem("mode_matches", "table", {}, {"rows": parts["matches"],
+                            "description": "Longitudinal-force peaks (f = v / lambda) and the nearest longitudinal "
+                                           "compression mode of the same track."}))
+    wm = parts["wear_map"]
+    items.append(ResultItem("wear_map", "signals", {"x_m": wm["x_m"], "y_m": wm["y_m"], "wear_m": wm["wear_m"]},
+                            {"axis": "x_m", "columns": [], "rows": [{"y_m": float(y)} for y in wm["y_m"]],
+                             "description": "Wear depth (ny, nx) across the running band (y_m) along the rail."}))
+    track = parts["track"]
+    summary = dict(parts["blocks"])
+    summary["mode_matches"] = parts["matches"]
+    summary["modes_kept"] = track.info.get("modes_kept")
+    summary["steps"] = parts["transient"].steps
+    summary["simulated_m"] = study.run_length_m
+    return StudyResult(summary=summary, items=items)
+
+
+def run_comparison(study, progress: Progress, should_stop: ShouldStop) -> StudyResult:
+    """Kind ``constraint_comparison``: the same run under each longitudinal constraint, ranked."""
+    results = []
+    items: list[ResultItem] = []
+    rows = []
+    count = len(study.constraints)
+    for i, constraint in enumerate(study.constraints):
+        check_stop(should_stop)
+        label = _constraint_label(constraint)
+        spec = study.model.model_copy(update={"longitudinal": constraint})
+        parts = simulate_track(study, spec, scaled(progress, i / count, (i + 1) / count), should_stop)
+        blocks = parts["blocks"]
+        results.append({"constraint": label, "longitudinal_force": blocks["longitudinal_force"],
+                        "normal_force": blocks["normal_force"], "wear": blocks["wear"],
+                        "mode_matches": parts["matches"]})
+        items.extend(_items(parts, f"_{label}"))
+        rows.append({"constraint": label,
+                     "longitudinal_force_fluctuation_rms_n": blocks["longitudinal_force"]["fluctuation_rms_n"],
+                     "normal_force_fluctuation_rms_n": blocks["normal_force"]["fluctuation_rms_n"],
+                     "differential_wear_fluctuation_rms_m": blocks["wear"]["fluctuation_rms_m"]})
+    order = sorted(range(count), key=lambda j: rows[j]["longitudinal_force_fluctuation_rms_n"])
+    for rank, j in enumerate(order, start=1):
+        rows[j]["rank"] = rank
+        results[j]["rank"] = rank
+    items.append(ResultItem("comparison", "table", {}, {"rows": rows,
+                            "description": "Fluctuation (RMS of the 20-80 mm band-passed signal) per constraint; "
+                                           "rank 1 = smallest longitudinal-force fluctuation."}))
+    ranking = [rows[j]["constraint"] for j in order]
+    return StudyResult(summary={"results": results, "ranking": ranking,
+                                "ranking_by": "longitudinal_force.fluctuation_rms_n (smallest first)"}, items=items)
