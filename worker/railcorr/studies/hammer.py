@@ -46,6 +46,8 @@ PEAK_PROMINENCE_DB = 6.0
 #: length (leakage of the window's remainder grows as 1 / f^3 in receptance):
 #: no peaks are picked there.
 LOWEST_PEAK_LINE = 10
+#: Peaks whose driving-point coherence is below this are noise, not modes.
+MIN_PEAK_COHERENCE = 0.9
 
 
 def _rows(model) -> list[dict[str, Any]]:
@@ -131,6 +133,10 @@ def run(study: Any, progress: Progress, should_stop: ShouldStop) -> StudyResult:
         prominence_db=PEAK_PROMINENCE_DB, fmin_hz=LOWEST_PEAK_LINE * df, fmax_hz=study.fmax_hz,
         mode_frequency_hz=modal.frequency_hz, families=modal.families,
     )
+    # A maximum where the coherence is low is measurement noise magnified by
+    # the 1/w^2 of the receptance, not a resonance: it is dropped.
+    peak_coherence = {id(p): float(est.coherence[drive_row, p.index]) for p in peaks}
+    peaks = [p for p in peaks if peak_coherence[id(p)] >= MIN_PEAK_COHERENCE]
     block = est.receptance_m_per_n[d_index * P : (d_index + 1) * P]
     peak_f = np.array([p.frequency_hz for p in peaks])
     if peak_f.size:
@@ -162,6 +168,7 @@ def run(study: Any, progress: Progress, should_stop: ShouldStop) -> StudyResult:
             "magnitude": p.magnitude,
             "magnitude_db": round(p.magnitude_db, 2),
             "prominence_db": round(p.prominence_db, 2),
+            "coherence": round(peak_coherence[id(p)], 4),
             "mode_frequency_hz": None if p.mode_frequency_hz is None else round(p.mode_frequency_hz, 3),
             "family": p.family,
         }
