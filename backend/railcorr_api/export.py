@@ -87,9 +87,10 @@ def _row_label(meta: dict[str, Any], index: int) -> str:
 def item_to_csv(item: ResultItem) -> str:
     """A CSV table: the item's axis and every array aligned with it (complex split into _re/_im).
 
-    Tables (``meta["rows"]``) become one CSV row per dict. Arrays not aligned
-    with the axis (e.g. mode shapes over positions) are left out; get them as
-    JSON or ``.npy``.
+    2D arrays give one column per row (labelled from ``meta["rows"]``, e.g.
+    ``receptance_m_per_n[p3x]_re``). Tables (``meta["rows"]``) become one CSV
+    row per dict. Arrays not aligned with the axis, and 3D arrays (mode
+    shapes), are left out; get them as JSON or ``.npy``.
     """
     out = io.StringIO()
     writer = csv.writer(out, lineterminator="\n")
@@ -115,11 +116,19 @@ def item_to_csv(item: ResultItem) -> str:
         arr = np.asarray(arr)
         if arr.ndim >= 2 and arr.shape[0] != n and arr.shape[-1] == n:
             arr = np.moveaxis(arr, -1, 0)  # (rows, n) -> (n, rows)
-        if arr.ndim == 0 or arr.shape[0] != n:
+        # 3D arrays (mode shapes: mode x position x direction) do not fit one
+        # table; they are in the JSON and .npy forms.
+        if arr.ndim == 0 or arr.ndim > 2 or arr.shape[0] != n:
             continue
         flat = arr.reshape(n, -1)
+        labels = item.meta.get("energy_components") if name == "energy_fractions" else None
         for j in range(flat.shape[1]):
-            label = name if flat.shape[1] == 1 else f"{name}[{_row_label(item.meta, j)}]"
+            if flat.shape[1] == 1:
+                label = name
+            elif isinstance(labels, list) and j < len(labels):
+                label = f"{name}[{labels[j]}]"
+            else:
+                label = f"{name}[{_row_label(item.meta, j)}]"
             if np.iscomplexobj(flat):
                 headers += [f"{label}_re", f"{label}_im"]
                 columns += [flat[:, j].real, flat[:, j].imag]

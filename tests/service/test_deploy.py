@@ -1,0 +1,174 @@
+"""Deployment pieces: migrations, the compose file, the embedded ``railcorr serve``, OpenAPI."""
+
+from __future__ import annotations
+
+import os
+import re
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import httpx
+import pytest
+import yaml
+from alembic import command
+from sqlalchemy import inspect
+
+from conftest import ROOT, SMALL_MODAL, VENV_BIN, _base_env, _pg_available, create_pg_database, free_port, wait_for
+from railcorr_api import db
+from railcorr_api.models import Base
+from railcorr_api.settings import Settings
+
+
+def _check_migrations(url: str) -> None:
+    db.migrate(url)
+    tables = set(inspect(db.engine_for(url)).get_table_names())
+    assert set(Base.metadata.tables) <= tables
+    # 'alembic check' fails when the models differ from the migrations: every
+    # schema change must come with a migration.
+    command.check(db.alembic_config(url))
+    command.downgrade(db.alembic_config(url), "base")
+    assert set(inspect(db.engine_for(url)).get_table_names()) <= {"alembic_version"}
+    db.dispose(url)
+
+
+def test_migrations_sqlite(tmp_path):
+    _check_migrations(f"sqlite:///{tmp_path / 'm.db'}")
+
+
+@pytest.mark.postgres
+def test_migrations_postgres():
+    if not _pg_available():
+        pytest.skip("PostgreSQL/Redis not running")
+    url, drop = create_pg_database()
+    try:
+        _check_migrations(url)
+    finally:
+        db.dispose(url)
+        drop()
+
+
+def test_compose_file():
+    compose = yaml.safe_load((ROOT / "docker-compose.yml").read_text())
+    services = compose["services"]
+    assert set(services) == {"postgres", "redis", "migrate", "api", "worker"}
+    for name in ("postgres", "redis", "api", "worker"):
+        assert services[name]["healthcheck"]["test"], name
+    for name in ("migrate", "api", "worker"):
+        env = services[name]["environment"]
+        assert env["RAILCORR_DATABASE_URL"].startswith("postgresql+psycopg://")
+        assert env["RAILCORR_BROKER_URL"].startswith("redis://")
+        assert services[name]["depends_on"]["migrate" if name != "migrate" else "postgres"]["condition"]
+        # Every command is a program of this package's environment.
+        assert (VENV_BIN / services[name]["command"][0]).exists(), services[name]["command"]
+    # The worker must be scalable: no fixed name, no published port.
+    assert "container_name" not in services["worker"] and "ports" not in services["worker"]
+    assert services["api"]["depends_on"]["migrate"]["condition"] == "service_completed_successfully"
+    # The environment parses into the settings, with a Redis visibility timeout
+    # above the longest run (else a long run is delivered twice).
+    env = {k: re.sub(r"\$\{[A-Z_]+:-([^}]*)\}", r"\1", str(v)) for k, v in services["worker"]["environment"].items()}
+    settings = Settings(**{k[len("RAILCORR_"):].lower(): v for k, v in env.items() if k.startswith("RAILCORR_")})
+    assert settings.auto_migrate is False
+    assert settings.broker_transport_options["visibility_timeout"] > settings.hard_time_limit_s
+    dockerfile = (ROOT / "docker" / "Dockerfile").read_text()
+    assert "pip install" in dockerfile and "railcorr_api.api:app" in dockerfile
+
+
+def test_embedded_serve_runs_a_study_and_its_worker_dies_with_it(tmp_path):
+    """``railcorr serve``: migrations, token file, dashboard, one worker that dies with the server."""
+    port = free_port()
+    env = _base_env(tmp_path / "data", "railcorr")
+    env["RAILCORR_STUDY_RUNNER"] = "railcorr.studies:run_study"
+    proc = subprocess.Popen([str(VENV_BIN / "railcorr"), "serve", "--port", str(port), "--data-dir",
+                             str(tmp_path / "data"), "--open"], env={**env, "BROWSER": "true"}, cwd=tmp_path,
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, start_new_session=True)
+    lines: list[str] = []
+    try:
+        def worker_pid():
+            line = proc.stdout.readline()
+            lines.append(line)
+            m = re.search(r"worker pid (\d+)", line)
+            return int(m.group(1)) if m else None
+
+        pid = wait_for(worker_pid, 60, "the worker pid line")
+        token = (tmp_path / "data" / "token").read_text().strip()
+        assert any(token in line for line in lines), lines
+        base = f"http://127.0.0.1:{port}"
+        wait_for(lambda: _get(base + "/api/health") == 200, 60, "the API")
+        page = httpx.get(base + "/")
+        assert page.status_code == 200 and "<html" in page.text.lower()
+        index = ROOT / "frontend" / "index.html"
+        if index.exists():
+            assert page.text == index.read_text()
+        assert httpx.get(base + "/vendor/plotly.min.js").headers["content-type"].startswith("text/javascript")
+        scripts = sorted((ROOT / "frontend").rglob("*.js"))
+        if scripts:
+            rel = scripts[0].relative_to(ROOT / "frontend").as_posix()
+            assert httpx.get(f"{base}/static/{rel}").content == scripts[0].read_bytes()
+        assert httpx.get(base + "/static/../pyproject.toml").status_code == 404
+        h = {"Authorization": f"Bearer {token}"}
+        run = httpx.post(base + "/api/runs", json={"spec": SMALL_MODAL, "fresh": True}, headers=h).json()
+        wait_for(lambda: httpx.get(f"{base}/api/runs/{run['id']}", headers=h).json()["status"] == "succeeded",
+                 120, "the embedded worker to run the study")
+        # The server dies hard: its worker notices within seconds and goes too.
+        proc.kill()
+        proc.wait(10)
+        wait_for(lambda: not _alive(pid), 20, "the worker to exit after the server")
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+        proc.wait(10)
+        try:
+            os.killpg(pid, signal.SIGKILL)  # only if the test failed before the worker exited
+        except (ProcessLookupError, UnboundLocalError, PermissionError):
+            pass
+
+
+def _get(url: str) -> int:
+    try:
+        return httpx.get(url, timeout=2).status_code
+    except httpx.HTTPError:
+        return 0
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    # A zombie is dead for our purpose: it runs nothing.
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().split()[2] != "Z"
+    except FileNotFoundError:
+        return False
+
+
+UNIT_WORDS = re.compile(r"(, (s|Hz|m|N|kg|Pa|-)\b|\b\d to \d\b|\bs\b|\bnumber\b|\bcount\b|number of|\bposition\b|"
+                        r"attempt|counter|dimensionless|page size|skipped|points|seed|id\b|position of)", re.I)
+
+
+def test_openapi_is_complete(tmp_path):
+    from railcorr_api.api import create_app
+
+    doc = create_app(Settings(data_dir=tmp_path), enqueue=lambda *_: None).openapi()
+    missing, unitless = [], []
+    for name, schema in doc["components"]["schemas"].items():
+        if name in ("HTTPValidationError", "ValidationError"):
+            continue  # FastAPI's own, replaced by ValidationErrorBody in every 422 answer
+        for prop, spec in schema.get("properties", {}).items():
+            if not spec.get("description"):
+                missing.append(f"{name}.{prop}")
+            types = {spec.get("type")} | {s.get("type") for s in spec.get("anyOf", [])}
+            if types & {"number", "integer"} and not UNIT_WORDS.search(spec.get("description", "")):
+                unitless.append(f"{name}.{prop}: {spec.get('description')}")
+    for path, ops in doc["paths"].items():
+        for method, op in ops.items():
+            assert op.get("summary"), (method, path)
+            for param in op.get("parameters", []):
+                if not param.get("description") and param["in"] != "path":
+                    missing.append(f"{method} {path} ?{param['name']}")
+    assert not missing, missing
+    assert not unitless, unitless
+    assert len(doc["paths"]) >= 15
