@@ -11,8 +11,9 @@ const PLOT_CONFIG = { responsive: true, displaylogo: false, modeBarButtonsToRemo
 
 export function baseLayout(extra = {}) {
   return {
-    margin: { l: 70, r: 20, t: 40, b: 55 },
-    legend: { orientation: "h", x: 0, y: 1.02, yanchor: "bottom" },
+    margin: { l: 70, r: 20, t: 40, b: 95 },
+    // Below the x-axis title, so that a long legend never covers the title.
+    legend: { orientation: "h", x: 0, y: -0.2, yanchor: "top" },
     showlegend: true,
     hovermode: "closest",
     font: { family: "system-ui, sans-serif", size: 12 },
@@ -45,9 +46,15 @@ function complexRow(value, row) {
 }
 
 /** |H| in dB re 1 m/N, phase in degrees. */
-export function frfCurves(item, row) {
+/** The complex FRF columns of an item (receptance first). */
+export function frfColumns(item) {
+  const keys = Object.keys(item.arrays).filter((k) => k !== "frequency_hz" && k !== "coherence" && isComplex(item.arrays[k]));
+  return keys.length ? keys : Object.keys(item.arrays).filter((k) => k.startsWith("receptance"));
+}
+
+export function frfCurves(item, row, column) {
   const f = item.arrays.frequency_hz;
-  const key = Object.keys(item.arrays).find((k) => k.startsWith("receptance")) || Object.keys(item.arrays).find((k) => k !== "frequency_hz" && k !== "coherence");
+  const key = column || frfColumns(item)[0];
   const { re, im } = complexRow(item.arrays[key], row);
   const keep = f.map((v) => v > 0); // a log axis cannot show 0 Hz
   const x = f.filter((_, i) => keep[i]);
@@ -119,14 +126,18 @@ function renderFrf(card, item) {
     let index = rows.findIndex((r) => String(r.position) === posSel.value && String(r.direction) === dirSel.value);
     if (index < 0) index = rows.findIndex((r) => String(r.position) === posSel.value);
     if (index < 0) index = 0;
-    const c = frfCurves(item, index);
-    const name = rowLabel(rows[index]);
-    draw(mag, [{ x: c.x, y: c.mag, type: "scatter", mode: "lines", name, line: { color: color(0) } }], {
+    const columns = frfColumns(item);
+    const curves = columns.map((col) => frfCurves(item, index, col));
+    const c = curves[0];
+    const label = rowLabel(rows[index]);
+    const nameOf = (k) => (columns.length > 1 ? `${label}: ${nameUnit(columns[k]).label}` : label);
+    const name = label;
+    draw(mag, curves.map((cc, k) => ({ x: cc.x, y: cc.mag, type: "scatter", mode: "lines", name: nameOf(k), line: { color: color(k), dash: k ? "dash" : "solid" } })), {
       title: { text: "Receptance magnitude" },
       xaxis: { title: { text: "frequency (Hz)" }, type: "log" },
       yaxis: { title: { text: "|H| (dB re 1 m/N)" } },
     });
-    draw(phase, [{ x: c.x, y: c.phase, type: "scatter", mode: "lines", name, line: { color: color(1) } }], {
+    draw(phase, curves.map((cc, k) => ({ x: cc.x, y: cc.phase, type: "scatter", mode: "lines", name: nameOf(k), line: { color: color(k), dash: k ? "dash" : "solid" } })), {
       title: { text: "Phase" },
       xaxis: { title: { text: "frequency (Hz)" }, type: "log" },
       yaxis: { title: { text: "phase (°)" }, range: [-180, 180], dtick: 90 },
@@ -173,16 +184,18 @@ function renderOds(card, item) {
     const text = `${fmt(f[i], 5)} Hz`;
     readout.textContent = text;
     slider.setAttribute("aria-valuetext", text);
+    // Read-out positions need not be listed in order along the rail.
+    const order = xs.map((_, k) => k).sort((a, b) => xs[a] - xs[b]);
     draw(
       plot,
       [
         {
-          x: xs,
-          y: values[i],
+          x: order.map((k) => xs[k]),
+          y: order.map((k) => values[i][k]),
           type: "scatter",
           mode: "lines+markers",
           name: `Im(H)${dir} at ${text}`,
-          text: xs.map((_, k) => `position ${k + 1}`),
+          text: order.map((k) => `position ${k + 1}`),
           line: { color: color(0) },
         },
       ],
@@ -229,16 +242,17 @@ function renderModes(card, item) {
     {},
     h("caption", {}, `${f.length} modes; click a row (or press Enter on it) to draw its shape.`),
     h("thead", {}, h("tr", {}, h("th", { scope: "col" }, "#"), h("th", { scope: "col" }, "frequency (Hz)"), h("th", { scope: "col" }, "family"),
-      ...components.map((c) => h("th", { scope: "col" }, `${c} energy (%)`)))),
+      ...components.map((c) => h("th", { scope: "col", title: `share of the strain and kinetic energy in ${c} motion, %` }, `${c.slice(0, 4)}. (%)`)))),
     tbody,
   );
   const show = (i) => {
     for (const tr of tbody.children) tr.classList.toggle("selected", Number(tr.dataset.index) === i);
     if (!plot) return;
     const shape = shapes[i];
+    const order = xs.map((_, k) => k).sort((a, b) => xs[a] - xs[b]);
     const traces = ["x", "y", "z"].map((axis, k) => ({
-      x: xs,
-      y: shape.map((p) => p[k]),
+      x: order.map((j) => xs[j]),
+      y: order.map((j) => shape[j][k]),
       type: "scatter",
       mode: "lines+markers",
       name: `${axis} (${{ x: "longitudinal", y: "lateral", z: "vertical" }[axis]})`,
@@ -288,12 +302,32 @@ export function signalGroups(item) {
 function renderSignals(card, item) {
   const { axis, groups } = signalGroups(item);
   const x = item.arrays[axis];
-  const xTitle = axis === "x_m" ? "wheel position along the rail (m)" : withUnit(axis);
-  for (const g of groups) {
+  const xTitle = axis === "x_m" ? "wheel position along the rail (m)" : axis === "time_s" ? "time (s)" : withUnit(axis);
+  if (groups.length <= 4) {
+    for (const g of groups) {
+      const plot = plotDiv("signals", item.name, nameUnit(g.stem).label);
+      card.append(plot);
+      drawSignalGroup(plot, item, g, x, xTitle);
+    }
+    return;
+  }
+  // Many signals (e.g. one per accelerometer): two panels, each with a choice.
+  const panels = h("div.plot-row");
+  card.append(panels);
+  for (const start of [0, 1]) {
+    const sel = select(groups.map((g, i) => [i, nameUnit(g.stem).label]), start);
+    const plot = plotDiv("signals", item.name, "signal");
+    panels.append(h("div", {}, h("div.controls", {}, labelled(sel, "Signal")), plot));
+    const update = () => drawSignalGroup(plot, item, groups[Number(sel.value)], x, xTitle);
+    sel.addEventListener("change", update);
+    update();
+  }
+}
+
+function drawSignalGroup(plot, item, g, x, xTitle) {
+  {
     const { label, unit } = nameUnit(g.stem);
-    const plot = plotDiv("signals", item.name, label);
     plot.dataset.column = g.stem;
-    card.append(plot);
     const traces = [];
     g.raw.forEach((col, i) => traces.push({ x, y: item.arrays[col], type: "scatter", mode: "lines", name: `${nameUnit(col).label} (raw)`, line: { color: color(i), width: 1 } }));
     g.band.forEach((col, i) =>
@@ -308,7 +342,7 @@ function renderSignals(card, item) {
     // The band-passed signal is a small ripple around zero: its own axis keeps it readable.
     if (g.raw.length && g.band.length) {
       layout.yaxis2 = { title: { text: `band-passed${u}` }, overlaying: "y", side: "right", showgrid: false };
-      layout.margin = { l: 70, r: 70, t: 40, b: 55 };
+      layout.margin = { l: 70, r: 70, t: 40, b: 95 };
     }
     draw(plot, traces, layout);
   }
@@ -409,8 +443,10 @@ function renderTable(card, item) {
     ),
   );
   const numeric = keys.filter((k) => rows.every((r) => typeof r[k] === "number"));
-  const labelKey = keys.find((k) => !numeric.includes(k));
-  if (rows.length < 2 || !numeric.length) return;
+  // Bars need a column that names each row (e.g. the constraint); a table of
+  // peaks has none, and a bar per row would say nothing.
+  const labelKey = keys.find((k) => !numeric.includes(k) && new Set(rows.map((r) => JSON.stringify(r[k]))).size === rows.length);
+  if (rows.length < 2 || !numeric.length || !labelKey) return;
   const preferred = numeric.find((k) => /fluct/.test(k)) || numeric.find((k) => k !== labelKey) || numeric[0];
   const sel = select(numeric.map((k) => [k, withUnit(k)]), preferred);
   const plot = plotDiv("bars", item.name, "Bar chart");

@@ -89,6 +89,9 @@ export function runLabel(run) {
 // Units read from a variable name (results.py: "the name carries the unit").
 const NAME_UNITS = [
   [/_m_per_n$/, "m/N"],
+  [/_m_per_s2$/, "m/s²"],
+  [/_1_per_s$/, "1/s"],
+  [/_m4$/, "m⁴"],
   [/_n_per_m$/, "N/m"],
   [/_ns_per_m$/, "N s/m"],
   [/_m2_per_n$/, "m²/N"],

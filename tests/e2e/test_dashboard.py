@@ -195,12 +195,12 @@ def test_hammer_test_from_form_frf_ods_and_download(page, service, helpers):
     assert before != after
     if page.locator(".plot[data-kind=ods]").count():
         slider = page.locator("section.result[data-type=ods] input[type=range]")
-        slider.fill("3")
+        slider.fill("0")
         title = page.evaluate("document.querySelector('.plot[data-kind=ods]').layout.title.text")
         assert title.startswith("ODS at")
+        # The animation steps through the frequencies: the drawn frame changes.
         page.click("section.result[data-type=ods] button:has-text('Play')")
-        page.wait_for_timeout(500)
-        assert page.evaluate("document.querySelector('.plot[data-kind=ods]').layout.title.text") != title
+        page.wait_for_function("(t) => document.querySelector('.plot[data-kind=ods]').layout.title.text !== t", arg=title, timeout=5_000)
         page.click("section.result[data-type=ods] button:has-text('Pause')")
     helpers.shot(page, "run-hammer")
     link = page.locator("td.formats a[data-format=csv]").first

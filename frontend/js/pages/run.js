@@ -6,8 +6,17 @@ import { statusBadge, progressBar, elapsedText, runActions, annotationEditor } f
 import { renderItem } from "../plots.js";
 
 const TYPE_TITLES = { frf: "Frequency response functions", ods: "Operational deflection shapes", modes: "Modes", signals: "Signals along the rail", spectrum: "Spectrum", table: "Table" };
-// The order in which result types are shown (most telling first).
-const TYPE_ORDER = ["table", "spectrum", "signals", "frf", "ods", "modes"];
+// The order in which result types are shown, per kind (most telling first).
+const TYPE_ORDER = {
+  hammer: ["frf", "ods", "modes", "table", "signals", "spectrum"],
+  modal: ["modes", "table"],
+  vehicle_track: ["signals", "spectrum", "table", "frf", "modes"],
+  constraint_comparison: ["table", "spectrum", "signals"],
+};
+const orderOf = (kind, type) => {
+  const list = TYPE_ORDER[kind] || [];
+  return list.includes(type) ? list.indexOf(type) : list.length;
+};
 
 export async function render(view, ctx) {
   const id = ctx.params[0];
@@ -75,8 +84,16 @@ export async function render(view, ctx) {
     results.replaceChildren(h("h2", {}, "Results"), h("p.muted.loading", {}, "Loading results…"));
     const list = await api(`/runs/${run.id}/results`);
     if (mine !== generation) return;
-    const sorted = [...list].sort((a, b) => (a.name === "summary") - (b.name === "summary") || TYPE_ORDER.indexOf(a.type) - TYPE_ORDER.indexOf(b.type));
+    const sorted = [...list].sort((a, b) => (a.name === "summary") - (b.name === "summary") || orderOf(run.kind, a.type) - orderOf(run.kind, b.type));
     results.querySelector(".loading")?.remove();
+    // A table of contents: a run page can be long.
+    results.append(h("nav.toc", { "aria-label": "Results on this page" }, ...sorted.map((r) => h("a", { href: `#/runs/${run.id}`, onclick: (e) => {
+      e.preventDefault();
+      results.querySelector(`section.result[data-item="${CSS.escape(r.name)}"]`)?.scrollIntoView({ behavior: "smooth" });
+    } }, r.name.replace(/_/g, " "))), h("a", { href: `#/runs/${run.id}`, onclick: (e) => {
+      e.preventDefault();
+      results.querySelector("table.downloads")?.scrollIntoView({ behavior: "smooth" });
+    } }, "downloads")));
     const downloads = h("div.table-scroll", {}, h("table.data.downloads", {}, h("caption", {}, "Downloads"),
       h("thead", {}, h("tr", {}, h("th", { scope: "col" }, "Result"), h("th", { scope: "col" }, "Type"), h("th", { scope: "col" }, "Formats"))),
       h("tbody", {}, ...sorted.map((r) => h("tr", {}, h("td", {}, r.name), h("td", {}, r.type), h("td.formats", { dataset: { item: r.name } }, ...downloadLinks(run, r, null)))))));
