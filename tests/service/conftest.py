@@ -37,6 +37,9 @@ REDIS_DB = 13
 
 #: A small real solver study (coarse mesh, low fmax) — seconds on a laptop.
 SMALL_MODAL = {"kind": "modal", "model": {"preset": "paper-rig", "constraint": 3, "element_length_m": 0.02}, "fmax_hz": 2000}
+#: A small simulated hammer test (one impact, 0.1 s records at 8 kHz).
+SMALL_HAMMER = {"kind": "hammer", "model": {"preset": "paper-rig", "constraint": 3, "element_length_m": 0.02},
+                "direction": "z", "fmax_hz": 2000, "impact_count": 1, "sample_rate_hz": 8000, "record_duration_s": 0.1}
 #: The same with an odd fmax_hz: the test runner (runners.py) waits RAILCORR_TEST_WAIT_S first.
 SLOW_MODAL = {**SMALL_MODAL, "fmax_hz": 2001}
 

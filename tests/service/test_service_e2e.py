@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from conftest import SLOW_MODAL, SMALL_MODAL, wait_for
+from conftest import SLOW_MODAL, SMALL_HAMMER, SMALL_MODAL, wait_for
 
 
 def submit(svc, spec, **extra) -> dict:
@@ -97,6 +97,37 @@ def test_submit_progress_results_and_exports(service):
         scale = np.max(np.abs(shapes))
         for m, s in enumerate(modal):
             np.testing.assert_allclose(s["r3"], shapes[m, :, 2], rtol=1e-5, atol=1e-5 * scale)
+
+
+def test_hammer_frf_exports_as_uff58(service):
+    accepted = submit(service, SMALL_HAMMER, fresh=True)
+    run = service.wait_status(accepted["id"], ("succeeded", "failed"))
+    assert run["status"] == "succeeded", run["error"]
+    import pyuff
+
+    with service.client() as c:
+        listing = c.get(f"/api/runs/{run['id']}/results").json()
+        frfs = [item for item in listing if item["type"] == "frf"]
+        assert frfs and all("uff" in item["formats"] for item in frfs)
+        name = frfs[0]["name"]
+        item = c.get(f"/api/runs/{run['id']}/results/{name}").json()
+        rec = np.asarray(item["arrays"]["receptance_m_per_n"]["re"]) + 1j * np.asarray(item["arrays"]["receptance_m_per_n"]["im"])
+        freq = np.asarray(item["arrays"]["frequency_hz"])
+        uff = c.get(f"/api/runs/{run['id']}/results/{name}", params={"format": "uff", "token": service.token},
+                    headers={"Authorization": ""})
+        assert uff.status_code == 200
+    with tempfile.TemporaryDirectory() as d:
+        path = Path(d) / "frf.uff"
+        path.write_bytes(uff.content)
+        sets = pyuff.UFF(str(path)).read_sets()
+    sets = sets if isinstance(sets, list) else [sets]
+    assert len(sets) == rec.shape[0] and all(s["type"] == 58 for s in sets)
+    for row, s in zip(item["meta"]["rows"], sets):
+        assert s["rsp_node"] == row["position"] and s["rsp_dir"] == {"x": 1, "y": 2, "z": 3}[row["direction"]]
+    # UFF 58 written in double precision (ord_data_type 6): equal to ~1e-10 relative.
+    for i, s in enumerate(sets):
+        np.testing.assert_allclose(s["x"], freq, rtol=1e-10)
+        np.testing.assert_allclose(s["data"], rec[i], rtol=1e-9, atol=1e-9 * np.abs(rec[i]).max())
 
 
 def test_cache_hit_and_fresh(service):
@@ -253,3 +284,34 @@ def test_search_filters_tags_notes_and_pages(service):
         assert patched["tags"] == [tag, "golden"] and patched["notes"] == "Reference RUN"
         assert [r["id"] for r in c.get("/api/runs", params={"q": "reference run"}).json()["items"]] == [ids[0]]
         assert c.get("/api/runs", params={"param": "nonsense"}).status_code == 422
+
+
+def test_queue_event_stream_reports_a_run_to_its_end(service):
+    import threading
+
+    seen: list[dict] = []
+    ready = threading.Event()
+    target: dict = {}
+
+    def listen():
+        with service.client() as c:
+            with c.stream("GET", "/api/events", timeout=120) as r:
+                ready.set()
+                kind = None
+                for line in r.iter_lines():
+                    if line.startswith("event:"):
+                        kind = line.split(":", 1)[1].strip()
+                    elif line.startswith("data:") and kind == "run":
+                        event = json.loads(line.split(":", 1)[1])
+                        seen.append(event)
+                        if event["id"] == target.get("id") and event["status"] == "succeeded":
+                            return
+
+    thread = threading.Thread(target=listen, daemon=True)
+    thread.start()
+    assert ready.wait(30)
+    time.sleep(0.6)  # one poll period, so that the stream's start precedes the submission
+    target.update(submit(service, SMALL_MODAL, fresh=True))
+    thread.join(120)
+    mine = [e["status"] for e in seen if e["id"] == target["id"]]
+    assert mine and mine[-1] == "succeeded" and ("running" in mine or "queued" in mine), mine
