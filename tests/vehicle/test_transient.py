@@ -142,3 +142,22 @@ def test_modal_truncation_convergence(discrete_track, contact, vehicle):
     assert abs(longitudinal[-1] - longitudinal[-2]) < 0.10 * longitudinal[-1]
     steps = np.abs(np.diff(longitudinal))
     assert np.all(steps[1:] < steps[:-1])
+
+
+def test_contact_filter_matches_analytic_wavenumber_response():
+    # Averaging a rail wave cos(k s) over the Hertz line load (1 - s^2/a^2)
+    # gives 3 (sin ka - ka cos ka) / (ka)^3 (Thompson, Railway Noise and
+    # Vibration, sec. 5.6). Sampled every 1 mm over a 7.2 mm half-length the
+    # quadrature error is below 1e-3 in absolute terms.
+    from railcorr.solvers.transient import patch_weights
+
+    a, h = 0.0072, 1e-3
+    w = patch_weights(a, h)
+    half = len(w) // 2
+    s = h * np.arange(-half, half + 1)
+    assert w.sum() == pytest.approx(1.0, abs=1e-12)  # static loads are passed unchanged
+    for lam in (0.08, 0.04, 0.02, 0.0144, 0.007):
+        k = 2 * np.pi / lam
+        ka = k * a
+        analytic = 3 * (np.sin(ka) - ka * np.cos(ka)) / ka**3
+        assert np.sum(w * np.cos(k * s)) == pytest.approx(analytic, abs=1e-3)

@@ -17,6 +17,17 @@ Method (choice and convergence study in docs/vehicle-track.md)
   displacement plus bending rotation times the head offset), so the
   creepage sees the surface velocity that couples the rail's compression and
   bending. Between grid points the tables are interpolated linearly.
+* Contact filter: the wheel does not touch the rail at a point but over the
+  patch, so both the rail displacement the wheel feels and the force it
+  applies are averaged over the patch length. The shape tables are therefore
+  smoothed along x with the Hertz line-load distribution ``(1 - s^2/a0^2)``
+  (the elliptical pressure integrated across the patch) of the static
+  half-length ``a0``; the same weights apply force and read displacement, so
+  the coupling stays reciprocal and energy-consistent. Its wavenumber
+  response ``3 (sin ka0 - ka0 cos ka0) / (ka0)^3`` is the classical contact
+  filter (D. J. Thompson, *Railway Noise and Vibration*, Elsevier 2009,
+  section 5.6): it removes rail waves shorter than the patch, which a point
+  contact would otherwise feel at full strength.
 * No static (residual) correction is added for the truncated modes; the
   modal-truncation study shows the contact forces converged at the default
   ``mode_fmax_hz``.
@@ -40,6 +51,7 @@ from dataclasses import dataclass, field
 from typing import Any, Callable
 
 import numpy as np
+from scipy.ndimage import convolve1d
 from scipy.optimize import brentq
 
 from ..contact.fastsim import fastsim
@@ -131,6 +143,7 @@ def reduction_from_modes(
     x_end_m: float,
     grid_step_m: float = 1e-3,
     loss_factor: float = 0.0,
+    patch_half_length_m: float | None = None,
 ) -> TrackReduction:
     """Build a :class:`TrackReduction` from mass-normalised modes of an FE model.
 
@@ -138,6 +151,8 @@ def reduction_from_modes(
     sparse (len(x), n) operator giving the railhead displacement in
     ``direction`` ("x" surface-longitudinal or "z" vertical) at positions x.
     ``damping_matrix`` is the (n, n) viscous damping matrix C (sparse or None).
+    ``patch_half_length_m`` (m) applies the contact filter (module docstring);
+    None reads the shapes at a point.
     """
     count = int(np.ceil((x_end_m - x_start_m) / grid_step_m)) + 1
     x = x_start_m + grid_step_m * np.arange(count)
@@ -145,8 +160,14 @@ def reduction_from_modes(
     phi = np.asarray(shapes, dtype=float)
     dz = displacement_operator(x, "z", where="head_top")
     dx = displacement_operator(x, "x", where="head_top")
-    shapes_z = np.ascontiguousarray(np.asarray(dz @ phi))
-    shapes_x = np.ascontiguousarray(np.asarray(dx @ phi))
+    shapes_z = np.asarray(dz @ phi)
+    shapes_x = np.asarray(dx @ phi)
+    if patch_half_length_m:
+        weights = patch_weights(patch_half_length_m, grid_step_m)
+        shapes_z = convolve1d(shapes_z, weights, axis=0, mode="nearest")
+        shapes_x = convolve1d(shapes_x, weights, axis=0, mode="nearest")
+    shapes_z = np.ascontiguousarray(shapes_z)
+    shapes_x = np.ascontiguousarray(shapes_x)
     if damping_matrix is None:
         cm = np.zeros((phi.shape[1], phi.shape[1]))
     else:
@@ -154,7 +175,19 @@ def reduction_from_modes(
         cm = 0.5 * (cm + cm.T)
     diag = loss_factor * omega
     return TrackReduction(x, shapes_z, shapes_x, omega**2, np.ascontiguousarray(cm), diag,
-                          {"grid_step_m": grid_step_m})
+                          {"grid_step_m": grid_step_m, "patch_half_length_m": patch_half_length_m})
+
+
+def patch_weights(half_length_m: float, step_m: float) -> np.ndarray:
+    """Normalised samples of the Hertz line load ``1 - s^2/a0^2`` on ``|s| < a0`` every ``step_m``.
+
+    The end points are sampled with the trapezoidal rule so that the weights
+    are exact for the integral of a linear function.
+    """
+    half = int(np.ceil(half_length_m / step_m))
+    s = step_m * np.arange(-half, half + 1)
+    w = np.clip(1.0 - (s / half_length_m) ** 2, 0.0, None)
+    return w / w.sum()
 
 
 @dataclass(frozen=True)

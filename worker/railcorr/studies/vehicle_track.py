@@ -51,10 +51,10 @@ def _constraint_label(constraint: Any) -> str:
     return f"custom-{k:.3g}N_per_m-{c:.3g}Ns_per_m"
 
 
-def _reduce(model, modal, x_start_m: float, x_end_m: float, fmax_hz: float):
+def _reduce(model, modal, x_start_m: float, x_end_m: float, fmax_hz: float, patch_half_length_m: float | None):
     reduction = reduction_from_modes(
         modal.frequency_hz, modal.shapes, model.C, model.displacement_operator, x_start_m, x_end_m,
-        SHAPE_GRID_M, loss_factor=model.loss_factor,
+        SHAPE_GRID_M, loss_factor=model.loss_factor, patch_half_length_m=patch_half_length_m,
     )
     size = np.maximum(np.abs(reduction.shapes_z).max(axis=0), np.abs(reduction.shapes_x).max(axis=0))
     keep = size > PARTICIPATION_FLOOR * size.max()
@@ -94,13 +94,14 @@ def simulate_track(study, model_spec, progress: Progress, should_stop: ShouldSto
     margin = 0.05
     if x0 + run + margin > hi:
         raise ValueError(f"run_length_m: the run must end {margin} m before the rail end at {hi - x0:.3f} m from O")
-    track = _reduce(model, modal, max(lo, x0 - margin), x0 + run + margin, study.mode_fmax_hz)
-    progress(0.32, "reducing the track")
-
     veh = vehicle_parameters(study.vehicle, study.traction_coefficient)
     spec = model_spec
     e, nu = spec.young_modulus_pa, spec.poisson_ratio
     hertz = wheel_rail_hertz(study.vehicle.wheel_radius_m, RAIL_54E1_CROWN_RADIUS_M, e, nu)
+    a_static = hertz.semi_axes_m(veh.static_wheel_load_n)[0]
+    track = _reduce(model, modal, max(lo, x0 - margin), x0 + run + margin, study.mode_fmax_hz, a_static)
+    progress(0.32, "reducing the track")
+
     contact = ContactParameters(hertz, study.friction_coefficient, e / (2 * (1 + nu)), nu)
     b_static = hertz.semi_axes_m(veh.static_wheel_load_n)[1]
     grid = WearGrid(x0, SAMPLE_M, int(np.floor(run / SAMPLE_M)) + 1, np.linspace(-b_static, b_static, 11))
