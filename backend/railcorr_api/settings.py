@@ -102,6 +102,9 @@ class Settings(BaseSettings):
                 "processed_folder": str(base / "processed"),
                 "control_folder": str(base / "control"),
                 "store_processed": False,
+                # The filesystem transport polls its folder; the default 1 s
+                # would cap the embedded queue near one job per second.
+                "polling_interval": 0.1,
             }
         # An unacknowledged message is redelivered after visibility_timeout; it
         # must exceed the longest run, else a run still going is delivered twice.
