@@ -94,13 +94,34 @@ def test_moving_load_on_winkler_beam_static_limit(contact):
     assert r["normal_force_n"][-1] == pytest.approx(load, rel=1e-3)
 
 
+def test_residual_correction_makes_the_static_limit_exact(contact):
+    # With the static (residual) correction the quasi-static deflection no
+    # longer depends on the truncation: modes to only 2 kHz (the plain
+    # truncation misses ~1 % there) reproduce w0 = F beta / 2k. What is left is
+    # the finite-beam end effect (< 0.1 %, see above) and the slow motion
+    # (V = 2 m/s: (V/V_cr)^2 ~ 1e-5); bound 0.2 %.
+    ei, k = 4.9e6, 1.0e8
+    beam = BeamTrack(length_m=10.0, element_m=0.05, ei=ei, kz_per_m2=k)
+    f, phi = beam.modes(2000.0)
+    red = reduction_from_modes(f, phi, beam.C, beam.displacement_operator, 4.5, 5.5, 1e-3, stiffness_matrix=beam.K)
+    assert red.residual_z.min() > 0.0
+    veh = vehicle_parameters(Vehicle(), 0.0)
+    r = simulate(red, veh, contact, 2.0, 4.9, 0.2, 1e-5)
+    beta = (k / (4 * ei)) ** 0.25
+    w0 = veh.static_wheel_load_n * beta / (2 * k)
+    assert -r["rail_z_m"][-1] == pytest.approx(w0, rel=2e-3)
+
+
 @pytest.fixture(scope="module")
 def discrete_track():
     # Discretely supported rail (0.6 m spacing, supports at the foot): the
     # wheel sees the parametric excitation of the supports, so forces vary.
     beam = BeamTrack(length_m=6.0, element_m=0.02, kz_per_m2=1e6, kx_per_m2=1e3, support_spacing_m=0.6)
-    f, phi = beam.modes(8000.0)
-    return reduction_from_modes(f, phi, beam.C, beam.displacement_operator, 1.5, 4.5, 1e-3)
+    f, phi = beam.modes(16000.0)
+    # The configuration of the studies: contact filter over the static patch
+    # half-length (7.2 mm) and the vertical residual correction.
+    return reduction_from_modes(f, phi, beam.C, beam.displacement_operator, 1.5, 4.5, 1e-3,
+                                patch_half_length_m=0.0072, stiffness_matrix=beam.K)
 
 
 def test_energy_balance(discrete_track, contact, vehicle):

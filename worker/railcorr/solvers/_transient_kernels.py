@@ -21,6 +21,7 @@ State vector ``state`` (float64, len N_STATE), SI units:
 14    time, s
 15    work done on the vehicle by whatever holds its speed (the rest of the
       train and its running resistance) when ``hold_speed``, J
+16    normal force of the previous step (Newton start), N
 ====  =====================================================================
 
 Output columns per step (``out[n, :]``): see ``OUT_COLUMNS`` in transient.py.
@@ -35,7 +36,7 @@ import numpy as np
 
 from ..contact.fastsim import fastsim_kernel
 
-N_STATE = 16
+N_STATE = 17
 N_OUT = 21
 
 
@@ -52,7 +53,7 @@ def _interp_row(table, i, t, vec):
 @numba.njit(cache=True)
 def step_kernel(
     n_steps, dt,
-    omega2, cmodal, diag_damping, x_grid0, h_grid, sz, sx,
+    omega2, cmodal, diag_damping, x_grid0, h_grid, sz, sx, rz,
     m_w, m_s, m_long, j_w, radius, k_p, c_p, gravity, torque,
     c_h, a1, b1, mu, g_mod, c11, c22, c23, px, py, pz, sxs, sys, cx, cy, carea, release, dens,
     q, qd, state,
@@ -67,7 +68,11 @@ def step_kernel(
     elastic ones; the time-step convergence is shown in docs/vehicle-track.md).
     ``cmodal`` is the full (non-proportional) modal damping matrix Phi^T C Phi
     (1/s); ``diag_damping`` adds a diagonal part (e.g. loss factor as 2 zeta
-    omega). Track modal coordinates are mass-normalised.
+    omega). Track modal coordinates are mass-normalised. ``rz`` (ng,) is the
+    vertical residual flexibility of the truncated modes at the grid points
+    (m/N): a quasi-static spring in series with Hertz, so the normal force
+    solves ``N = C_H (d0 - r N)^1.5`` (Newton) with ``d0`` the modal rail
+    displacement minus the wheel's.
     """
     m = q.shape[0]
     ng = sz.shape[0]
@@ -109,12 +114,41 @@ def step_kernel(
             slope += (sz[i + 1, k] - sz[i, k]) / h_grid * q[k]
             u_r += b_k * q[k]
             u_rd += b_k * qd[k]
-        # --- Hertz normal contact (approach = rail surface above the wheel's lowest point)
-        delta = w_r - zw
-        if delta > 0.0:
-            normal = c_h * delta ** 1.5
-        else:
-            normal = 0.0
+        # --- Hertz normal contact in series with the residual flexibility r of the
+        # truncated modes (approach = rail surface above the wheel's lowest point)
+        r_res = (1.0 - t) * rz[i] + t * rz[i + 1]
+        r_slope = (rz[i + 1] - rz[i]) / h_grid
+        d0 = w_r - zw
+        normal = 0.0
+        delta = 0.0
+        if d0 > 0.0:
+            if r_res > 0.0:
+                # g(N) = N - C_H (d0 - r N)^1.5 is increasing; Newton from the
+                # previous force (bounded to the root's bracket [0, d0 / r]).
+                nn = state[16]
+                top = d0 / r_res
+                if nn <= 0.0 or nn >= top:
+                    nn = min(c_h * d0 ** 1.5, 0.5 * top)
+                for _it in range(50):
+                    dd = d0 - r_res * nn
+                    if dd <= 0.0:
+                        nn = 0.5 * nn
+                        continue
+                    g = nn - c_h * dd ** 1.5
+                    dg = 1.0 + 1.5 * c_h * r_res * dd ** 0.5
+                    step = g / dg
+                    nn -= step
+                    if nn < 0.0:
+                        nn = 0.0
+                    if abs(step) <= 1e-13 * (1.0 + nn):
+                        break
+                normal = nn
+                delta = d0 - r_res * normal
+            else:
+                delta = d0
+                normal = c_h * delta ** 1.5
+        state[16] = normal
+        w_r = w_r - r_res * normal  # rail top including the quasi-static part
         # --- creepage: wheel contact point (X' - omega R) minus railhead surface (u_r')
         xi = (vx - om * radius - u_rd) / vx
         fx = 0.0
@@ -191,15 +225,17 @@ def step_kernel(
             acc_x = fx / m_long
         # --- energies (powers at step n)
         state[8] += torque * om * dt
-        state[9] += normal * vx * slope * dt
+        # moving contact: N V dw/dx of the modal rail, minus the change of the
+        # residual spring's energy with position at constant force (N^2 V r'/2)
+        state[9] += (normal * vx * slope - 0.5 * normal * normal * vx * r_slope) * dt
         state[10] += track_power * dt
         state[11] += c_p * (zsd - zwd) ** 2 * dt
         state[12] += -fx * xi * vx * dt
         state[13] += fric * dt
         kin = 0.5 * (m_w * zwd * zwd + m_s * zsd * zsd + m_long * vx * vx + j_w * om * om)
         pot = m_w * gravity * zw + m_s * gravity * zs + 0.5 * k_p * (zs - zw) ** 2
-        if delta > 0.0:
-            pot += 0.4 * c_h * delta ** 2.5
+        if normal > 0.0:
+            pot += 0.4 * c_h * delta ** 2.5 + 0.5 * r_res * normal * normal
         for k in range(m):
             kin += 0.5 * qd[k] * qd[k]
             pot += 0.5 * omega2[k] * q[k] * q[k]

@@ -28,9 +28,16 @@ Method (choice and convergence study in docs/vehicle-track.md)
   filter (D. J. Thompson, *Railway Noise and Vibration*, Elsevier 2009,
   section 5.6): it removes rail waves shorter than the patch, which a point
   contact would otherwise feel at full strength.
-* No static (residual) correction is added for the truncated modes; the
-  modal-truncation study shows the contact forces converged at the default
-  ``mode_fmax_hz``.
+* Static (residual) correction, vertical: the quasi-static flexibility of
+  the truncated modes at the contact point, ``r(x) = d(x) K^-1 d(x)^T -
+  sum_i d(x) phi_i^2 / omega_i^2`` (d the patch-filtered railhead operator),
+  tabulated along the run with one sparse factorisation of K, acts as a
+  spring in series with Hertz. Without it the local rail compliance under
+  the wheel keeps growing with every kHz of modes kept (docs: convergence);
+  with it the static deflection is exact whatever the truncation. The
+  longitudinal residual is not added (it would make the creepage depend on
+  the rate of change of the creep force); the modal-truncation study shows
+  the longitudinal force converged at the default ``mode_fmax_hz``.
 * The vehicle is a wheel with the primary suspension and the sprung mass
   (:mod:`railcorr.models.vehicle`); normal contact by Hertz with loss of
   contact; tangential contact by FASTSIM at every step; wear by paper Eq. 1
@@ -51,8 +58,9 @@ from dataclasses import dataclass, field
 from typing import Any, Callable
 
 import numpy as np
-from scipy.ndimage import convolve1d
+import scipy.sparse as sp
 from scipy.optimize import brentq
+from scipy.sparse.linalg import splu
 
 from ..contact.fastsim import fastsim
 from ..contact.hertz import HertzContact
@@ -105,6 +113,16 @@ class TrackReduction:
     modal_damping: np.ndarray
     diag_damping: np.ndarray
     info: dict[str, Any] = field(default_factory=dict)
+    static_z: np.ndarray | None = None
+
+    @property
+    def residual_z(self) -> np.ndarray:
+        """Vertical residual flexibility of the modes left out, m/N (zeros without ``static_z``)."""
+        if self.static_z is None:
+            return np.zeros(len(self.x_grid_m))
+        modal = (self.shapes_z**2 / self.omega2).sum(axis=1) if self.mode_count else 0.0
+        # Truncated modes can only add flexibility; clip round-off below zero.
+        return np.ascontiguousarray(np.maximum(self.static_z - modal, 0.0))
 
     @property
     def mode_count(self) -> int:
@@ -125,6 +143,20 @@ class TrackReduction:
             np.ascontiguousarray(self.modal_damping[np.ix_(keep, keep)]),
             self.diag_damping[keep].copy(),
             dict(self.info),
+            self.static_z,
+        )
+
+    def subset(self, keep: np.ndarray) -> "TrackReduction":
+        """The same reduction with only the modes where ``keep`` is True."""
+        return TrackReduction(
+            self.x_grid_m,
+            np.ascontiguousarray(self.shapes_z[:, keep]),
+            np.ascontiguousarray(self.shapes_x[:, keep]),
+            self.omega2[keep].copy(),
+            np.ascontiguousarray(self.modal_damping[np.ix_(keep, keep)]),
+            self.diag_damping[keep].copy(),
+            dict(self.info),
+            self.static_z,
         )
 
 
@@ -144,6 +176,7 @@ def reduction_from_modes(
     grid_step_m: float = 1e-3,
     loss_factor: float = 0.0,
     patch_half_length_m: float | None = None,
+    stiffness_matrix: Any = None,
 ) -> TrackReduction:
     """Build a :class:`TrackReduction` from mass-normalised modes of an FE model.
 
@@ -152,7 +185,9 @@ def reduction_from_modes(
     ``direction`` ("x" surface-longitudinal or "z" vertical) at positions x.
     ``damping_matrix`` is the (n, n) viscous damping matrix C (sparse or None).
     ``patch_half_length_m`` (m) applies the contact filter (module docstring);
-    None reads the shapes at a point.
+    None reads the shapes at a point. With ``stiffness_matrix`` (K, sparse,
+    non-singular) the static flexibility at the grid points is tabulated for
+    the residual correction.
     """
     count = int(np.ceil((x_end_m - x_start_m) / grid_step_m)) + 1
     x = x_start_m + grid_step_m * np.arange(count)
@@ -160,22 +195,39 @@ def reduction_from_modes(
     phi = np.asarray(shapes, dtype=float)
     dz = displacement_operator(x, "z", where="head_top")
     dx = displacement_operator(x, "x", where="head_top")
+    if patch_half_length_m:
+        # The filter as a banded operator on the grid (rows summing to 1),
+        # applied to the railhead operators before anything else.
+        weights = patch_weights(patch_half_length_m, grid_step_m)
+        half = len(weights) // 2
+        rows, cols, vals = [], [], []
+        for j, wj in enumerate(weights):
+            idx = np.clip(np.arange(count) + j - half, 0, count - 1)
+            rows.append(np.arange(count))
+            cols.append(idx)
+            vals.append(np.full(count, wj))
+        filt = sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+                             shape=(count, count))
+        dz = filt @ dz
+        dx = filt @ dx
+    dz = sp.csr_matrix(dz)
+    dx = sp.csr_matrix(dx)
     shapes_z = np.asarray(dz @ phi)
     shapes_x = np.asarray(dx @ phi)
-    if patch_half_length_m:
-        weights = patch_weights(patch_half_length_m, grid_step_m)
-        shapes_z = convolve1d(shapes_z, weights, axis=0, mode="nearest")
-        shapes_x = convolve1d(shapes_x, weights, axis=0, mode="nearest")
-    shapes_z = np.ascontiguousarray(shapes_z)
-    shapes_x = np.ascontiguousarray(shapes_x)
+    static_z = None
+    if stiffness_matrix is not None:
+        lu = splu(sp.csc_matrix(stiffness_matrix))
+        sol = lu.solve(np.asarray(dz.T.todense()))
+        static_z = np.asarray(dz.multiply(sol.T).sum(axis=1)).ravel()
     if damping_matrix is None:
         cm = np.zeros((phi.shape[1], phi.shape[1]))
     else:
         cm = np.asarray(phi.T @ (damping_matrix @ phi))
         cm = 0.5 * (cm + cm.T)
     diag = loss_factor * omega
-    return TrackReduction(x, shapes_z, shapes_x, omega**2, np.ascontiguousarray(cm), diag,
-                          {"grid_step_m": grid_step_m, "patch_half_length_m": patch_half_length_m})
+    return TrackReduction(x, np.ascontiguousarray(shapes_z), np.ascontiguousarray(shapes_x), omega**2,
+                          np.ascontiguousarray(cm), diag,
+                          {"grid_step_m": grid_step_m, "patch_half_length_m": patch_half_length_m}, static_z)
 
 
 def patch_weights(half_length_m: float, step_m: float) -> np.ndarray:
@@ -322,7 +374,9 @@ def simulate(
     else:
         q = np.zeros(0)
     qd = np.zeros(m)
-    w_r0 = float(sz0 @ q)
+    residual = track.residual_z
+    r0 = (1 - t) * residual[i] + t * residual[i + 1]
+    w_r0 = float(sz0 @ q) - r0 * load
     delta0 = contact.hertz.approach_m(load)
     state = np.zeros(N_STATE)
     state[0] = x_start_m
@@ -330,6 +384,7 @@ def simulate(
     state[2] = w_r0 - delta0
     state[4] = state[2] + vehicle.static_spring_extension_m
     state[7] = speed_m_per_s * (1.0 - xi0) / vehicle.wheel_radius_m
+    state[16] = load
     c11, c22, c23 = contact.kalker()
     shape = (contact.grid_ny, contact.grid_nx)
     px, py, pz, sxs, sys_, cx, cy = (np.zeros(shape) for _ in range(7))
@@ -347,7 +402,7 @@ def simulate(
         chunk = min(chunk_steps, n_steps - done)
         step_kernel(
             chunk, dt_s,
-            track.omega2, track.modal_damping, track.diag_damping, float(xg[0]), h, track.shapes_z, track.shapes_x,
+            track.omega2, track.modal_damping, track.diag_damping, float(xg[0]), h, track.shapes_z, track.shapes_x, residual,
             vehicle.wheel_mass_kg, vehicle.sprung_mass_kg, vehicle.total_mass_kg, vehicle.wheel_inertia_kg_m2,
             vehicle.wheel_radius_m, vehicle.primary_stiffness_n_per_m, vehicle.primary_damping_ns_per_m, g,
             vehicle.driving_torque_n_m,
@@ -362,5 +417,6 @@ def simulate(
         if progress is not None:
             progress(done / n_steps, "time stepping")
     columns = {name: out[:, k].copy() for k, name in enumerate(OUT_COLUMNS)}
-    initial = {"creepage": xi0, "approach_m": delta0, "rail_z_m": w_r0, "static_load_n": load}
+    initial = {"creepage": xi0, "approach_m": delta0, "rail_z_m": w_r0, "static_load_n": load,
+               "residual_flexibility_m_per_n": float(r0)}
     return TransientResult(columns, wear_grid, work, initial, n_steps, dt_s)

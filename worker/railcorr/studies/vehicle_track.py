@@ -55,27 +55,14 @@ def _reduce(model, modal, x_start_m: float, x_end_m: float, fmax_hz: float, patc
     reduction = reduction_from_modes(
         modal.frequency_hz, modal.shapes, model.C, model.displacement_operator, x_start_m, x_end_m,
         SHAPE_GRID_M, loss_factor=model.loss_factor, patch_half_length_m=patch_half_length_m,
+        stiffness_matrix=model.K,
     )
     size = np.maximum(np.abs(reduction.shapes_z).max(axis=0), np.abs(reduction.shapes_x).max(axis=0))
     keep = size > PARTICIPATION_FLOOR * size.max()
-    reduction = reduction.truncated(np.inf) if keep.all() else _subset(reduction, keep)
+    reduction = reduction.subset(keep)
     reduction.info.update({"modes_total": int(len(modal.frequency_hz)), "modes_kept": int(keep.sum()),
                            "mode_fmax_hz": fmax_hz})
     return reduction
-
-
-def _subset(reduction, keep):
-    from ..solvers.transient import TrackReduction
-
-    return TrackReduction(
-        reduction.x_grid_m,
-        np.ascontiguousarray(reduction.shapes_z[:, keep]),
-        np.ascontiguousarray(reduction.shapes_x[:, keep]),
-        reduction.omega2[keep].copy(),
-        np.ascontiguousarray(reduction.modal_damping[np.ix_(keep, keep)]),
-        reduction.diag_damping[keep].copy(),
-        dict(reduction.info),
-    )
 
 
 def simulate_track(study, model_spec, progress: Progress, should_stop: ShouldStop) -> dict[str, Any]:
