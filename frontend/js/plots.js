@@ -11,9 +11,9 @@ const PLOT_CONFIG = { responsive: true, displaylogo: false, modeBarButtonsToRemo
 
 export function baseLayout(extra = {}) {
   return {
-    margin: { l: 70, r: 20, t: 40, b: 95 },
+    margin: { l: 70, r: 20, t: 40, b: 110 },
     // Below the x-axis title, so that a long legend never covers the title.
-    legend: { orientation: "h", x: 0, y: -0.2, yanchor: "top" },
+    legend: { orientation: "h", x: 0, y: -0.32, yanchor: "top" },
     showlegend: true,
     hovermode: "closest",
     font: { family: "system-ui, sans-serif", size: 12 },
@@ -303,6 +303,20 @@ function renderSignals(card, item) {
   const { axis, groups } = signalGroups(item);
   const x = item.arrays[axis];
   const xTitle = axis === "x_m" ? "wheel position along the rail (m)" : axis === "time_s" ? "time (s)" : withUnit(axis);
+  // 2-D columns (e.g. wear across the running band, rows over y_m) as maps.
+  for (const [name, value] of Object.entries(item.arrays)) {
+    if (!Array.isArray(value) || !Array.isArray(value[0]) || value[0].length !== x.length) continue;
+    const yKey = Object.keys(item.arrays).find((k) => k !== axis && k !== name && Array.isArray(item.arrays[k]) && item.arrays[k].length === value.length && !Array.isArray(item.arrays[k][0]));
+    const y = yKey ? item.arrays[yKey].map((v) => (yKey.endsWith("_m") ? v * 1000 : v)) : value.map((_, i) => i + 1);
+    const plot = plotDiv("signal-map", item.name, nameUnit(name).label);
+    card.append(plot);
+    draw(plot, [{ x, y, z: value, type: "heatmap", colorscale: "Viridis", name: withUnit(name), showscale: true, colorbar: { title: { text: withUnit(name), side: "right" } } }], {
+      title: { text: `${nameUnit(name).label.replace(/^./, (c) => c.toUpperCase())} map` },
+      xaxis: { title: { text: xTitle } },
+      yaxis: { title: { text: yKey ? (yKey.endsWith("_m") ? `${nameUnit(yKey).label} across the rail (mm)` : withUnit(yKey)) : "row" } },
+      showlegend: false,
+    });
+  }
   if (groups.length <= 4) {
     for (const g of groups) {
       const plot = plotDiv("signals", item.name, nameUnit(g.stem).label);
@@ -314,14 +328,16 @@ function renderSignals(card, item) {
   // Many signals (e.g. one per accelerometer): two panels, each with a choice.
   const panels = h("div.plot-row");
   card.append(panels);
-  for (const start of [0, 1]) {
+  // Both panels exist before the first draw, so that each is sized to its column.
+  const updates = [0, 1].map((start) => {
     const sel = select(groups.map((g, i) => [i, nameUnit(g.stem).label]), start);
     const plot = plotDiv("signals", item.name, "signal");
     panels.append(h("div", {}, h("div.controls", {}, labelled(sel, "Signal")), plot));
     const update = () => drawSignalGroup(plot, item, groups[Number(sel.value)], x, xTitle);
     sel.addEventListener("change", update);
-    update();
-  }
+    return update;
+  });
+  updates.forEach((update) => update());
 }
 
 function drawSignalGroup(plot, item, g, x, xTitle) {
@@ -331,7 +347,7 @@ function drawSignalGroup(plot, item, g, x, xTitle) {
     const traces = [];
     g.raw.forEach((col, i) => traces.push({ x, y: item.arrays[col], type: "scatter", mode: "lines", name: `${nameUnit(col).label} (raw)`, line: { color: color(i), width: 1 } }));
     g.band.forEach((col, i) =>
-      traces.push({ x, y: item.arrays[col], type: "scatter", mode: "lines", name: `${nameUnit(col).label} (20–80 mm band-passed)`, yaxis: g.raw.length ? "y2" : "y", line: { color: color(i + 3), width: 1.5 } }),
+      traces.push({ x, y: item.arrays[col], type: "scatter", mode: "lines", name: `${nameUnit(col.replace(BAND_RE, "")).label} (20–80 mm band-passed)`, yaxis: g.raw.length ? "y2" : "y", line: { color: color(i + 3), width: 1.5 } }),
     );
     const u = unit ? ` (${unit})` : "";
     const layout = {
@@ -342,68 +358,94 @@ function drawSignalGroup(plot, item, g, x, xTitle) {
     // The band-passed signal is a small ripple around zero: its own axis keeps it readable.
     if (g.raw.length && g.band.length) {
       layout.yaxis2 = { title: { text: `band-passed${u}` }, overlaying: "y", side: "right", showgrid: false };
-      layout.margin = { l: 70, r: 70, t: 40, b: 95 };
+      layout.margin = { l: 70, r: 70, t: 40, b: 110 };
     }
     draw(plot, traces, layout);
   }
 }
 
 // ---------------------------------------------------------------- spectrum
+/**
+ * Peaks per PSD column. meta.peaks is either a list (optionally naming its
+ * "column") or an object keyed by signal ("longitudinal_force": [...]).
+ */
+export function spectrumPeaks(item, columns) {
+  const out = new Map(columns.map((c) => [c, []]));
+  const peaks = item.meta?.peaks;
+  const columnFor = (key) => columns.find((c) => c.startsWith(`${key}_`)) || columns.find((c) => c.includes(key)) || columns[0];
+  if (Array.isArray(peaks)) {
+    for (const p of peaks) out.get(p.column && out.has(p.column) ? p.column : columns[0])?.push(p);
+  } else if (peaks && typeof peaks === "object") {
+    for (const [key, list] of Object.entries(peaks)) if (Array.isArray(list)) out.get(columnFor(key))?.push(...list.map((p) => ({ ...p, signal: key })));
+  }
+  return out;
+}
+
+/** Mode frequency lists in the meta ("longitudinal_modes_hz": [...]) for matching peaks. */
+function modeLists(item) {
+  return Object.entries(item.meta || {})
+    .filter(([k, v]) => /_modes_hz$/.test(k) && Array.isArray(v))
+    .map(([k, v]) => ({ family: k.replace(/_modes_hz$/, "").replace(/_/g, " "), values: v }));
+}
+
+function nearestMode(lists, freq) {
+  let best = null;
+  for (const { family, values } of lists) for (const f of values) if (!best || Math.abs(f - freq) < Math.abs(best.f - freq)) best = { f, family };
+  return best;
+}
+
 function renderSpectrum(card, item, ctx) {
   const wl = item.arrays.wavelength_m;
-  const columns = Object.keys(item.arrays).filter((k) => k !== "wavelength_m" && Array.isArray(item.arrays[k]) && item.arrays[k].length === wl.length);
-  const peaks = Array.isArray(item.meta?.peaks) ? item.meta.peaks : [];
-  const speed = ctx?.run?.spec?.speed_kmh ? ctx.run.spec.speed_kmh / 3.6 : null;
-  const plot = plotDiv("spectrum", item.name, "Wavelength spectrum");
-  card.append(plot);
+  const columns = Object.keys(item.arrays).filter((k) => k !== "wavelength_m" && Array.isArray(item.arrays[k]) && item.arrays[k].length === wl.length && !Array.isArray(item.arrays[k][0]));
+  const speed = item.meta?.speed_m_per_s ?? (ctx?.run?.spec?.speed_kmh ? ctx.run.spec.speed_kmh / 3.6 : null);
+  const byColumn = spectrumPeaks(item, columns);
+  const modes = modeLists(item);
   const xmm = wl.map((v) => v * 1000);
-  const traces = columns.map((col, i) => ({ x: xmm, y: item.arrays[col], type: "scatter", mode: "lines", name: withUnit(col), line: { color: color(i) } }));
-  const first = columns[0];
-  const peakX = [];
-  const peakY = [];
-  const peakText = [];
-  for (const p of peaks) {
-    const lam = p.wavelength_m ?? (p.wavelength_mm !== undefined ? p.wavelength_mm / 1000 : undefined);
-    if (lam === undefined) continue;
-    const col = p.column && item.arrays[p.column] ? p.column : first;
-    let k = 0;
-    for (let i = 1; i < wl.length; i++) if (Math.abs(wl[i] - lam) < Math.abs(wl[k] - lam)) k = i;
-    const freq = p.frequency_hz ?? (speed ? speed / lam : undefined);
-    peakX.push(lam * 1000);
-    peakY.push(p.value ?? item.arrays[col]?.[k]);
-    peakText.push(`${fmt(lam * 1000, 3)} mm${freq ? `, ${fmt(freq, 4)} Hz` : ""}${p.mode ?? p.matched_mode ? `, ${p.mode ?? p.matched_mode}` : ""}`);
-  }
-  if (peakX.length) {
-    traces.push({ x: peakX, y: peakY, type: "scatter", mode: "markers+text", name: "dominant peaks", text: peakText, textposition: "top center", marker: { symbol: "triangle-down", size: 11, color: "#d62728" } });
-  }
-  const allPositive = columns.every((c) => item.arrays[c].every((v) => v > 0));
-  draw(plot, traces, {
-    title: { text: "Spectrum over wavelength" },
-    xaxis: { title: { text: "wavelength λ (mm)" } },
-    yaxis: { title: { text: first ? withUnit(first) : "" }, type: allPositive ? "log" : "linear" },
-    // The corrugation band of interest (20-80 mm) is shaded.
-    shapes: [{ type: "rect", xref: "x", yref: "paper", x0: 20, x1: 80, y0: 0, y1: 1, fillcolor: "rgba(255,200,0,0.12)", line: { width: 0 } }],
+  const tableRows = [];
+  // One plot per PSD: they have different units.
+  const row = h("div.plot-grid");
+  card.append(row);
+  const jobs = columns.map((col, i) => {
+    const plot = plotDiv("spectrum", item.name, nameUnit(col).label);
+    plot.dataset.column = col;
+    row.append(plot);
+    return () => {
+      const traces = [{ x: xmm, y: item.arrays[col], type: "scatter", mode: "lines", name: `${nameUnit(col).label}`, line: { color: color(i) } }];
+      const px = [];
+      const py = [];
+      const pt = [];
+      for (const p of byColumn.get(col) || []) {
+        const lam = p.wavelength_m ?? (p.wavelength_mm !== undefined ? p.wavelength_mm / 1000 : undefined);
+        if (lam === undefined) continue;
+        let k = 0;
+        for (let j = 1; j < wl.length; j++) if (Math.abs(wl[j] - lam) < Math.abs(wl[k] - lam)) k = j;
+        const freq = p.frequency_hz ?? (speed ? speed / lam : undefined);
+        const mode = p.mode_frequency_hz !== undefined ? { f: p.mode_frequency_hz, family: p.family || "" } : freq !== undefined ? nearestMode(modes, freq) : null;
+        const modeText = p.mode ?? (mode ? `${fmt(mode.f, 4)} Hz ${mode.family}`.trim() : "");
+        px.push(lam * 1000);
+        py.push(p.psd ?? p.value ?? item.arrays[col][k]);
+        pt.push(`${fmt(lam * 1000, 3)} mm${freq ? `, ${fmt(freq, 4)} Hz` : ""}`);
+        tableRows.push([nameUnit(col).label, lam * 1000, freq, modeText]);
+      }
+      if (px.length) traces.push({ x: px, y: py, type: "scatter", mode: "markers+text", name: "dominant peaks", text: pt, textposition: "top right", cliponaxis: false, marker: { symbol: "triangle-down", size: 11, color: "#d62728" } });
+      // Linear PSD: the peaks stand out; a log axis would be ruled by the roll-off of the band-pass filter.
+      const top = Math.max(...item.arrays[col].filter(Number.isFinite));
+      draw(plot, traces, {
+        title: { text: nameUnit(col).label.replace(/^./, (c) => c.toUpperCase()) },
+        xaxis: { title: { text: "wavelength λ (mm)" } },
+        yaxis: { title: { text: withUnit(col) }, range: [0, 1.18 * top], exponentformat: "power" },
+        // The corrugation band of interest (20-80 mm) is shaded.
+        shapes: [{ type: "rect", xref: "x", yref: "paper", x0: 20, x1: 80, y0: 0, y1: 1, fillcolor: "rgba(255,200,0,0.12)", line: { width: 0 } }],
+      });
+    };
   });
-  if (peaks.length) {
-    const keys = unique(peaks.flatMap((p) => Object.keys(p)));
-    const hasF = keys.includes("frequency_hz");
+  jobs.forEach((job) => job());
+  if (tableRows.length) {
     card.append(
-      h(
-        "div.table-scroll",
-        {},
-        h(
-          "table.data.peaks",
-          {},
-          h("caption", {}, `Dominant peaks${speed && !hasF ? " (f = v / λ)" : ""}`),
-          h("thead", {}, h("tr", {}, ...keys.map((k) => h("th", { scope: "col" }, withUnit(k))), speed && !hasF ? h("th", { scope: "col" }, "frequency (Hz)") : null)),
-          h(
-            "tbody",
-            {},
-            ...peaks.map((p) =>
-              h("tr", {}, ...keys.map((k) => h("td", {}, fmt(p[k], 4))), speed && !hasF && p.wavelength_m ? h("td.num", {}, fmt(speed / p.wavelength_m, 4)) : null),
-            ),
-          ),
-        ),
+      h("div.table-scroll", {}, h("table.data.peaks", {},
+        h("caption", {}, `Dominant peaks (f = v / λ${speed ? `, v = ${fmt(speed, 4)} m/s` : ""}) and the nearest mode`),
+        h("thead", {}, h("tr", {}, ...["signal", "wavelength (mm)", "frequency (Hz)", "matched mode"].map((t) => h("th", { scope: "col" }, t)))),
+        h("tbody", {}, ...tableRows.map(([sig, lam, f, m]) => h("tr", {}, h("td", {}, sig), h("td.num", {}, fmt(lam, 4)), h("td.num", {}, f === undefined ? "" : fmt(f, 5)), h("td", {}, m))))),
       ),
     );
   }

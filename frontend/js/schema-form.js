@@ -456,7 +456,9 @@ class ListWidget extends Widget {
     this.name = name;
     this.items = [];
     this.list = h("ol.list-items");
-    const values = Array.isArray(initial) ? initial : Array.isArray(schema.default) ? schema.default : [];
+    // A list without a default (pydantic's default_factory is not in the
+    // schema) starts with as many entries as it needs.
+    const values = Array.isArray(initial) ? initial : Array.isArray(schema.default) ? schema.default : Array(schema.minItems || 0).fill(undefined);
     this.addButton = h("button.secondary", { type: "button", onclick: () => this.add(undefined, true) }, `Add ${titleOf(schema, name).replace(/s$/, "").toLowerCase()}`);
     this.el = this.wrapper = h(
       "fieldset.group",

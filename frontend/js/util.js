@@ -90,6 +90,11 @@ export function runLabel(run) {
 const NAME_UNITS = [
   [/_m_per_n$/, "m/N"],
   [/_m_per_s2$/, "m/s²"],
+  // PSD over wavelength: signal unit squared per (1/m).
+  [/_psd_n2_m$/, "N² m", "PSD"],
+  [/_psd_m2_m$/, "m² m", "PSD"],
+  [/_n2_m$/, "N² m"],
+  [/_m2_m$/, "m² m"],
   [/_1_per_s$/, "1/s"],
   [/_m4$/, "m⁴"],
   [/_n_per_m$/, "N/m"],
@@ -120,10 +125,10 @@ const NAME_UNITS = [
 
 /** {label, unit} for an array or column name such as "normal_force_n". */
 export function nameUnit(name) {
-  for (const [re, unit] of NAME_UNITS) {
+  for (const [re, unit, suffix] of NAME_UNITS) {
     if (re.test(name)) {
       const base = name.replace(re, "");
-      return { label: base.replace(/_/g, " "), unit };
+      return { label: base.replace(/_/g, " ") + (suffix ? ` ${suffix}` : ""), unit };
     }
   }
   // PSD style names such as "psd_n2_per_per_m": keep the raw name visible.

@@ -237,6 +237,61 @@ def test_vehicle_track_study_from_form_signals_and_spectrum(page, service, helpe
     helpers.shot(page, "run-vehicle-track")
 
 
+@pytest.mark.skipif(not has_study("vehicle_track"), reason="the vehicle-track study is not in the solver yet")
+def test_constraint_comparison_from_form_bars_and_overlay(page, service, helpers):
+    helpers.sign_in(page, service)
+    page.goto(service.base_url + "/#/new")
+    field(page, "kind").select_option("constraint_comparison")
+    # The list editor: one entry to start with; add two, the last a custom one.
+    assert page.locator("[data-path^='constraints.'][data-path$='.__select']").count() == 1
+    page.click("button:has-text('Add constraint')")
+    page.click("button:has-text('Add constraint')")
+    field(page, "constraints.0.__select").select_option("type-I")
+    field(page, "constraints.1.__select").select_option("type-III")
+    field(page, "constraints.2.__select").select_option("__custom__")
+    field(page, "constraints.2.stiffness_n_per_m").fill("1e7")
+    field(page, "model.span_count").fill("8")
+    field(page, "model.coarse_element_length_m").fill("0.1")
+    field(page, "mode_fmax_hz").fill("1500")
+    field(page, "run_length_m").fill("0.3")
+    field(page, "time_step_s").fill("1e-5")
+    submit_form(page)
+    wait_succeeded(page, timeout_ms=180_000)
+    page.wait_for_selector(".plot[data-kind=bars] .main-svg")
+    bars = page.evaluate("document.querySelector('.plot[data-kind=bars]').data[0]")
+    assert len(bars["x"]) == 3 and all(isinstance(v, (int, float)) for v in bars["y"])
+    assert "fluctuation" in page.evaluate("document.querySelector('.plot[data-kind=bars]').layout.yaxis.title.text")
+    if page.locator(".plot[data-kind=variant-overlay]").count():
+        names = page.evaluate("document.querySelector('.plot[data-kind=variant-overlay]').data.map(t => t.name)")
+        assert len(names) == 3
+    helpers.shot(page, "run-constraint-comparison")
+
+
+def test_sweep_from_form_grid_editor_and_design_chart(page, service, helpers):
+    helpers.sign_in(page, service)
+    page.goto(service.base_url + "/#/new")
+    field(page, "kind").select_option("sweep")
+    field(page, "base.kind").select_option("modal")
+    field(page, "base.model.preset").select_option("paper-rig")
+    field(page, "base.model.element_length_m").fill("0.02")
+    field(page, "base.fmax_hz").fill("1500")
+    page.fill("[data-grid=path]", "model.constraint")
+    page.fill("[data-grid=values]", "1, 3, 5")
+    assert page.inner_text(".grid-count") == "3 runs (cartesian product)"
+    helpers.shot(page, "new-sweep")
+    page.click("#submit")
+    page.wait_for_url("**/#/sweeps/*")
+    page.wait_for_function(
+        "() => { const d = document.querySelector('.plot[data-kind=design-chart]');"
+        " return d && d.data && d.data.length && d.data[0].x.length === 3; }",
+        timeout=120_000,
+    )
+    xs = page.evaluate("document.querySelector('.plot[data-kind=design-chart]').data[0].x")
+    assert sorted(xs) == [1, 3, 5]
+    assert page.locator("section[aria-label='Grid points'] .badge.status-succeeded").count() == 3
+    helpers.shot(page, "sweep")
+
+
 def test_queue_live_progress_cancel_and_retry(page, service, helpers):
     helpers.sign_in(page, service)
     page.goto(service.base_url + "/#/queue")

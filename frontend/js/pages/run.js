@@ -3,7 +3,8 @@
 import { api, subscribe, tokenUrl } from "../api.js";
 import { h, fmtTime, fmtDuration, KIND_LABELS, shortId, FINAL_STATES } from "../util.js";
 import { statusBadge, progressBar, elapsedText, runActions, annotationEditor } from "../runview.js";
-import { renderItem } from "../plots.js";
+import { renderItem, plotDiv, draw, color, signalGroups } from "../plots.js";
+import { withUnit, nameUnit } from "../util.js";
 
 const TYPE_TITLES = { frf: "Frequency response functions", ods: "Operational deflection shapes", modes: "Modes", signals: "Signals along the rail", spectrum: "Spectrum", table: "Table" };
 // The order in which result types are shown, per kind (most telling first).
@@ -12,6 +13,7 @@ const TYPE_ORDER = {
   modal: ["modes", "table"],
   vehicle_track: ["signals", "spectrum", "table", "frf", "modes"],
   constraint_comparison: ["table", "spectrum", "signals"],
+  sweep: ["table"],
 };
 const orderOf = (kind, type) => {
   const list = TYPE_ORDER[kind] || [];
@@ -97,12 +99,14 @@ export async function render(view, ctx) {
     const downloads = h("div.table-scroll", {}, h("table.data.downloads", {}, h("caption", {}, "Downloads"),
       h("thead", {}, h("tr", {}, h("th", { scope: "col" }, "Result"), h("th", { scope: "col" }, "Type"), h("th", { scope: "col" }, "Formats"))),
       h("tbody", {}, ...sorted.map((r) => h("tr", {}, h("td", {}, r.name), h("td", {}, r.type), h("td.formats", { dataset: { item: r.name } }, ...downloadLinks(run, r, null)))))));
+    const loaded = new Map();
     for (const entry of sorted) {
       const card = h("section.card.result", { dataset: { item: entry.name, type: entry.type } }, h("h2", {}, entry.name === "summary" ? "Summary" : `${TYPE_TITLES[entry.type] || entry.type}: ${entry.name.replace(/_/g, " ")}`));
       results.append(card);
       try {
         const item = await api(`/runs/${run.id}/results/${encodeURIComponent(entry.name)}`, { query: { format: "json" } });
         if (mine !== generation) return;
+        loaded.set(entry.name, { ...item, name: entry.name, type: entry.type, card });
         renderItem(card, item, { run, entry });
         // npy is one array per file: one link per array.
         const cell = downloads.querySelector(`td.formats[data-item="${CSS.escape(entry.name)}"]`);
@@ -112,6 +116,48 @@ export async function render(view, ctx) {
       }
     }
     results.append(h("section.card", {}, downloads));
+    overlayVariants(loaded);
+  }
+
+  /**
+   * A table naming variants (the constraint comparison's "constraint" column)
+   * whose signals come as NAME_VARIANT items: overlay each signal over the
+   * variants on one plot, placed after the table.
+   */
+  function overlayVariants(loaded) {
+    for (const table of loaded.values()) {
+      const rows = table.type === "table" && Array.isArray(table.meta?.rows) ? table.meta.rows : null;
+      if (!rows || rows.length < 2) continue;
+      for (const key of Object.keys(rows[0]).filter((k) => typeof rows[0][k] === "string")) {
+        const labels = rows.map((r) => String(r[key]));
+        const prefixes = new Set();
+        for (const name of loaded.keys()) {
+          const label = labels.find((l) => name.endsWith(`_${l}`));
+          if (label) prefixes.add(name.slice(0, -label.length - 1));
+        }
+        let anchor = table.card;
+        for (const prefix of prefixes) {
+          const variants = labels.map((l) => loaded.get(`${prefix}_${l}`));
+          if (variants.some((v) => !v || v.type !== "signals")) continue;
+          const columns = signalGroups(variants[0]).groups.flatMap((g) => [...g.band, ...g.raw]);
+          if (!columns.length) continue;
+          const sel = h("select", { id: `overlay-${prefix}` }, ...columns.map((c) => h("option", { value: c }, withUnit(c))));
+          const plot = plotDiv("variant-overlay", prefix, `${prefix} per ${key}`);
+          const card = h("section.card.result", { dataset: { item: `${prefix}-per-${key}`, type: "overlay" } },
+            h("h2", {}, `${nameUnit(prefix).label.replace(/^./, (c) => c.toUpperCase())} per ${key}`),
+            h("div.controls", {}, h("div.control", {}, h("label", { for: `overlay-${prefix}` }, "Quantity"), sel)), plot);
+          anchor.after(card);
+          anchor = card;
+          const update = () => draw(plot, variants.map((v, i) => ({ x: v.arrays[v.meta?.axis || "x_m"], y: v.arrays[sel.value], type: "scatter", mode: "lines", name: `${key} ${labels[i]}`, line: { color: color(i), width: 1.2 } })), {
+            title: { text: `${nameUnit(sel.value).label} per ${key}` },
+            xaxis: { title: { text: "wheel position along the rail (m)" } },
+            yaxis: { title: { text: withUnit(sel.value) } },
+          });
+          sel.addEventListener("change", update);
+          update();
+        }
+      }
+    }
   }
 
   update(run, true);

@@ -4,6 +4,11 @@ import { api, subscribe } from "../api.js";
 import { h, shortId, withUnit, nameUnit, fmt } from "../util.js";
 import { plotDiv, draw, color } from "../plots.js";
 
+/** The table column of a grid parameter ("grid.PATH" in the service's table, else PATH). */
+function columnOf(table, key) {
+  return table.some((r) => `grid.${key}` in r) ? `grid.${key}` : key;
+}
+
 export async function render(view, ctx) {
   const id = ctx.params[0];
   const head = h("div.page-head");
@@ -23,16 +28,19 @@ export async function render(view, ctx) {
       h("thead", {}, h("tr", {}, ...Object.keys(sweep.spec.grid || {}).map((k) => h("th", { scope: "col" }, k)), h("th", { scope: "col" }, "Run"), h("th", { scope: "col" }, "State"))),
       h("tbody", {}, ...sweep.points.map((p) => h("tr", {}, ...Object.keys(sweep.spec.grid || {}).map((k) => h("td", {}, fmt(p.assignment[k], 5))),
         h("td", {}, p.run_id ? h("a", { href: `#/runs/${p.run_id}` }, shortId(p.run_id)) : ""), h("td", {}, h(`span.badge.status-${p.status}`, {}, p.status))))))));
-    const gridKeys = Object.keys(sweep.spec.grid || {});
     const table = sweep.table || [];
-    const resultKeys = [...new Set(table.flatMap((r) => Object.keys(r)))].filter((k) => !gridKeys.includes(k) && table.some((r) => typeof r[k] === "number"));
+    const gridKeys = Object.keys(sweep.spec.grid || {}).map((k) => columnOf(table, k));
+    const allKeys = [...new Set(table.flatMap((r) => Object.keys(r)))].filter((k) => !gridKeys.includes(k) && k !== "run_id" && table.some((r) => typeof r[k] === "number"));
+    // Results that do not change over the grid say nothing in a design chart.
+    const varying = allKeys.filter((k) => new Set(table.map((r) => r[k])).size > 1);
+    const resultKeys = varying.length ? varying : allKeys;
     const keepX = xSel.value;
     const keepY = ySel.value;
-    xSel.replaceChildren(...gridKeys.map((k) => h("option", { value: k }, k)));
+    xSel.replaceChildren(...gridKeys.map((k) => h("option", { value: k }, k.replace(/^grid\./, ""))));
     ySel.replaceChildren(...resultKeys.map((k) => h("option", { value: k }, withUnit(k))));
     if (keepX) xSel.value = keepX;
     if (keepY && resultKeys.includes(keepY)) ySel.value = keepY;
-    else ySel.value = resultKeys.find((k) => /fluct/.test(k)) || resultKeys[0] || "";
+    else ySel.value = resultKeys.find((k) => /fluct/.test(k)) || resultKeys.find((k) => /frequency/.test(k)) || resultKeys[0] || "";
     drawChart();
   }
   function drawChart() {
@@ -45,12 +53,12 @@ export async function render(view, ctx) {
       return;
     }
     plot.querySelector("p")?.remove();
-    const gridKeys = Object.keys(sweep.spec.grid || {});
+    const gridKeys = Object.keys(sweep.spec.grid || {}).map((k) => columnOf(table, k));
     const other = gridKeys.filter((k) => k !== x);
     // One curve per combination of the other grid parameters.
     const series = new Map();
     for (const r of table) {
-      const label = other.map((k) => `${k} = ${r[k]}`).join(", ") || withUnit(y);
+      const label = other.map((k) => `${k.replace(/^grid\./, "")} = ${r[k]}`).join(", ") || withUnit(y);
       if (!series.has(label)) series.set(label, []);
       series.get(label).push(r);
     }
