@@ -41,8 +41,8 @@ export function runActions(run, onDone, onError = (e) => alert(e.message)) {
 export function annotationEditor(run, onSaved = () => {}, { compact = false } = {}) {
   const tagsId = `tags-${run.id}`;
   const notesId = `notes-${run.id}`;
-  const tags = h("input.tags-input", { id: tagsId, type: "text", value: (run.tags || []).join(", "), "aria-label": compact ? `Tags of run ${run.id.slice(0, 8)}` : null });
-  const notes = h(compact ? "input.notes-input" : "textarea.notes-input", { id: notesId, rows: 3, "aria-label": compact ? `Notes of run ${run.id.slice(0, 8)}` : null });
+  const tags = h("input.tags-input", { id: tagsId, type: "text", value: (run.tags || []).join(", "), placeholder: compact ? "tags" : null, "aria-label": compact ? `Tags of run ${run.id.slice(0, 8)}` : null });
+  const notes = h(compact ? "input.notes-input" : "textarea.notes-input", { id: notesId, rows: compact ? null : 3, placeholder: compact ? "notes" : null, "aria-label": compact ? `Notes of run ${run.id.slice(0, 8)}` : null });
   notes.value = run.notes || "";
   const state = h("span.save-state", { role: "status" });
   let last = JSON.stringify([tags.value, notes.value]);

@@ -298,19 +298,27 @@ def test_queue_live_progress_cancel_and_retry(page, service, helpers):
     page.wait_for_selector("span.live:has-text('live')")
     # Submitted by REST while the page is open: the row must appear and reach
     # 100 % by the event stream alone (no reload).
-    first = service.submit({"kind": "modal", "model": {"preset": "paper-rig", "element_length_m": 0.01}, "fmax_hz": 4000})
+    # The first takes a few seconds (fine rig, modes to 12 kHz); the second
+    # waits behind it, so it can be cancelled before it starts.
+    first = service.submit({"kind": "modal", "model": {"preset": "paper-rig", "element_length_m": 0.004}, "fmax_hz": 12000})
     second = service.submit({"kind": "modal", "model": {"preset": "paper-rig", "element_length_m": 0.02}, "fmax_hz": 1000})
+    row1 = page.locator(f"tr[data-run-id='{first}']")
     row2 = page.locator(f"tr[data-run-id='{second}']")
     row2.wait_for()
-    # The second waits behind the first (one worker): cancel it while queued.
-    if row2.get_attribute("data-status") == "queued":
-        row2.locator("button.cancel").click()
-        page.wait_for_selector(f"tr[data-run-id='{second}'][data-status=cancelled]")
-        page.locator(f"tr[data-run-id='{second}'] button.retry").click()
-        page.wait_for_selector(f"tr[data-run-id='{second}'][data-status=queued], tr[data-run-id='{second}'][data-status=running], tr[data-run-id='{second}'][data-status=succeeded]")
+    row2.locator("button.cancel").click()
+    page.wait_for_selector(f"tr[data-run-id='{second}'][data-status=cancelled]")
+    # Progress of the first comes live: a percentage and a phase while it runs.
+    page.wait_for_selector(f"tr[data-run-id='{first}'][data-status=running]", timeout=60_000)
+    assert row1.locator(".pct").inner_text().endswith("%")
+    helpers.shot(page, "queue-live")
+    page.locator(f"tr[data-run-id='{second}'] button.retry").click()
+    page.wait_for_selector(
+        f"tr[data-run-id='{second}'][data-status=queued], tr[data-run-id='{second}'][data-status=running], tr[data-run-id='{second}'][data-status=succeeded]"
+    )
     page.wait_for_selector(f"tr[data-run-id='{first}'][data-status=succeeded]", timeout=120_000)
-    assert page.locator(f"tr[data-run-id='{first}'] .pct").inner_text() == "100 %"
+    assert row1.locator(".pct").inner_text() == "100 %"
     page.wait_for_selector(f"tr[data-run-id='{second}'][data-status=succeeded]", timeout=120_000)
+    assert service.request("GET", f"/runs/{second}")["attempts"] >= 2
     helpers.shot(page, "queue")
 
 

@@ -40,7 +40,11 @@ export async function render(view, ctx) {
     ySel.replaceChildren(...resultKeys.map((k) => h("option", { value: k }, withUnit(k))));
     if (keepX) xSel.value = keepX;
     if (keepY && resultKeys.includes(keepY)) ySel.value = keepY;
-    else ySel.value = resultKeys.find((k) => /fluct/.test(k)) || resultKeys.find((k) => /frequency/.test(k)) || resultKeys[0] || "";
+    else {
+      // Prefer a result over an echo of the input ("model.*") or bookkeeping.
+      const results = resultKeys.filter((k) => !/^model\.|wall_time|count_check|^grid\./.test(k));
+      ySel.value = results.find((k) => /fluct/.test(k)) || results.find((k) => /frequency|_hz$/.test(k)) || results.find((k) => /count/.test(k)) || results[0] || resultKeys[0] || "";
+    }
     drawChart();
   }
   function drawChart() {
