@@ -16,7 +16,7 @@ import yaml
 from alembic import command
 from sqlalchemy import inspect
 
-from conftest import ROOT, SMALL_MODAL, VENV_BIN, _base_env, _pg_available, create_pg_database, free_port, wait_for
+from service_harness import ROOT, SMALL_MODAL, VENV_BIN, _base_env, _pg_available, create_pg_database, free_port, wait_for
 from railcorr_api import db
 from railcorr_api.models import Base
 from railcorr_api.settings import Settings

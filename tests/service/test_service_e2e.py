@@ -1,6 +1,6 @@
 """End to end through HTTP: real API, real Celery worker, real (small) solver studies.
 
-Every test runs on both deployments (see conftest.py): SQLite + filesystem
+Every test runs on both deployments (see service_harness.py): SQLite + filesystem
 transport, and PostgreSQL + Redis with the docker-compose commands.
 """
 
@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from conftest import SLOW_MODAL, SMALL_HAMMER, SMALL_MODAL, wait_for
+from service_harness import SLOW_MODAL, SMALL_HAMMER, SMALL_MODAL, wait_for
 
 
 def submit(svc, spec, **extra) -> dict:
@@ -311,7 +311,11 @@ def test_queue_event_stream_reports_a_run_to_its_end(service):
     thread.start()
     assert ready.wait(30)
     time.sleep(0.6)  # one poll period, so that the stream's start precedes the submission
-    target.update(submit(service, SMALL_MODAL, fresh=True))
+    # A slow run (a few seconds in 'running'): the stream polls the archive
+    # every 0.5 s, so it must show the run running with growing progress.
+    target.update(submit(service, SLOW_MODAL, fresh=True))
     thread.join(120)
-    mine = [e["status"] for e in seen if e["id"] == target["id"]]
-    assert mine and mine[-1] == "succeeded" and ("running" in mine or "queued" in mine), mine
+    mine = [e for e in seen if e["id"] == target["id"]]
+    assert mine and mine[-1]["status"] == "succeeded", mine
+    running = [e["progress"] for e in mine if e["status"] == "running"]
+    assert len(running) >= 3 and running == sorted(running), running

@@ -16,9 +16,8 @@ from railcorr.studies import check_stop, run_study, scaled
 
 def slow_then_real(study, progress, should_stop):
     wait_s = float(os.environ.get("RAILCORR_TEST_WAIT_S", "0"))
-    # Only studies tagged by a long 'seed'-free marker wait: the spec is the
-    # user's, so the wait is chosen by the test through the environment and
-    # applied to modal studies with an odd fmax_hz (see test_service.py).
+    # Only studies with an odd fmax_hz wait (SLOW_MODAL in service_harness.py):
+    # the other tests' studies run at full speed in the same worker.
     if wait_s > 0 and float(getattr(study, "fmax_hz", 0.0)) % 2 == 1:
         end = time.monotonic() + wait_s
         while time.monotonic() < end:
