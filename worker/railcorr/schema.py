@@ -342,7 +342,13 @@ class RollingStudyBase(StrictModel):
         2.0e-6, ge=1e-8, le=1e-4, description="Time step of the transient integration, s."
     )
     mode_fmax_hz: float = Field(
-        4000.0, ge=500.0, le=TRACK_FMAX_LIMIT_HZ * 2, description="Track modes kept in the modal reduction, up to this frequency, Hz."
+        6000.0,
+        ge=500.0,
+        le=TRACK_FMAX_LIMIT_HZ * 2,
+        description=(
+            "Track modes kept in the modal reduction, up to this frequency, Hz (6 kHz: the band-passed "
+            "contact forces are within 1 % of a 7 kHz reduction, docs/vehicle-track.md)."
+        ),
     )
 
     @property
