@@ -103,3 +103,35 @@ def test_spring_between_offset_points_resists_only_its_direction():
     q[:] = 0
     q[4] = 1e-3  # rotation of node a: the foot moves by -0.075 * theta_y in x
     assert q @ k @ q == pytest.approx(1e8 * (0.075e-3) ** 2, rel=1e-12)
+
+
+def test_rigid_body_on_offset_springs_bounce_and_pitch():
+    # A rigid body (mass m, pitch inertia J) on two vertical springs k at
+    # x = +-a: bounce omega^2 = 2k/m and pitch omega^2 = 2 k a^2 / J exactly
+    # (two-dof textbook system, decoupled by symmetry).
+    from railcorr.fe.assembly import Structure
+    from railcorr.solvers.modal import solve_modes
+
+    m, J, k, a = 150.0, 1.3, 5e7, 0.1
+    s = Structure()
+    node = s.add_nodes([[0.0, 0.0, 0.0]])
+    s.add_rigid_bodies(node, m, (0.0, J, 0.0))
+    s.fix(node, [0, 1, 3, 5])
+    s.add_springs(np.repeat(node, 2), [[-a, 0, 0], [a, 0, 0]], -1, np.zeros(3), 2, k)
+    K, M, C, free = s.assemble()
+    vals, _, _ = solve_modes(K, M, 1e4)
+    np.testing.assert_allclose(np.sort(vals), np.sort([2 * k / m, 2 * k * a**2 / J]), rtol=1e-12)
+
+
+def test_point_mass_on_spring_and_damper_matrix():
+    from railcorr.fe.assembly import Structure
+
+    s = Structure()
+    node = s.add_nodes([[0.0, 0.0, 0.0]])
+    s.add_point_masses(node, 2.0)
+    s.fix(node, [1, 2, 3, 4, 5])
+    s.add_springs(node, np.zeros(3), -1, np.zeros(3), 0, 8.0e4, 30.0)
+    K, M, C, free = s.assemble(rayleigh_alpha_per_s=2.0)
+    assert K.toarray()[0, 0] == 8.0e4
+    assert M.toarray()[0, 0] == 2.0
+    assert C.toarray()[0, 0] == pytest.approx(30.0 + 2.0 * 2.0)  # damper + alpha M

@@ -54,6 +54,15 @@ def test_track_rail_mass_and_symmetry(track):
         assert abs(mat - mat.T).max() <= 1e-9 * abs(mat).max()
 
 
+def test_mass_matrix_does_not_couple_energy_families(track):
+    # The kinetic-energy split per family is exact only if M has no blocks
+    # between families (railcorr.fe.model); check it on the assembled model.
+    fam = track.dof_family
+    M = track.M.tocoo()
+    cross = fam[M.row] != fam[M.col]
+    assert np.abs(M.data[cross]).max(initial=0.0) == 0.0
+
+
 def test_displacement_operator_offsets_and_interpolation(track):
     i = 500
     x0, x1 = track.rail_node_x_m[i], track.rail_node_x_m[i + 1]

@@ -109,10 +109,15 @@ class Structure:
         self._springs.append((node_a.astype(int), oa, node_b.astype(int), ob, direction.astype(int), k.astype(float), c.astype(float)))
 
     def add_rigid_bodies(self, node, mass_kg, inertia_kg_m2=(0.0, 0.0, 0.0)) -> None:
+        """Rigid bodies lumped on nodes: mass (kg) and principal inertia about x, y, z through the node (kg m^2)."""
         node = np.atleast_1d(np.asarray(node, int))
         mass = np.broadcast_to(np.asarray(mass_kg, float), node.shape)
         inertia = np.broadcast_to(np.asarray(inertia_kg_m2, float), (node.size, 3))
         self._bodies.append((node, mass, inertia))
+
+    def add_point_masses(self, node, mass_kg) -> None:
+        """Point masses (kg) on nodes: translational inertia only."""
+        self.add_rigid_bodies(node, mass_kg, (0.0, 0.0, 0.0))
 
     def fix(self, node, local_dofs) -> None:
         """Fix (eliminate) the given local dofs (0..5) of the given nodes."""

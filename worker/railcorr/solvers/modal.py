@@ -172,8 +172,9 @@ def _sliced_modes(K, M, lam_max, modes_per_slice, progress):
         sturm = None
         warnings.warn(f"Sturm count failed: {exc}")
     check = dict(method="shift-invert Lanczos, spectrum slicing", slices=slices, sturm=sturm, found=int(vals.size))
-    check["ok"] = sturm is None or sturm == vals.size
-    if not check["ok"]:
+    # ok is None when the count could not be made (a zero pivot), else a bool.
+    check["ok"] = None if sturm is None else bool(sturm == vals.size)
+    if check["ok"] is False:
         warnings.warn(f"modal analysis found {vals.size} modes below fmax, Sturm count says {sturm}")
     return vals, vecs, check
 
