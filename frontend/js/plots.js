@@ -240,7 +240,6 @@ function renderModes(card, item) {
   const table = h(
     "table.data.modes",
     {},
-    h("caption", {}, `${f.length} modes; click a row (or press Enter on it) to draw its shape.`),
     h("thead", {}, h("tr", {}, h("th", { scope: "col" }, "#"), h("th", { scope: "col" }, "frequency (Hz)"), h("th", { scope: "col" }, "family"),
       ...components.map((c) => h("th", { scope: "col", title: `share of the strain and kinetic energy in ${c} motion, %` }, `${c.slice(0, 4)}. (%)`)))),
     tbody,
@@ -275,7 +274,7 @@ function renderModes(card, item) {
     );
     tbody.append(tr);
   });
-  card.append(h("div.modes-layout", {}, h("div.table-scroll", {}, table), plot));
+  card.append(h("p.help", {}, `${f.length} modes; click a row (or press Enter on it) to draw its shape.`), h("div.modes-layout", {}, h("div.table-scroll", {}, table), plot));
   if (f.length) show(0);
 }
 
@@ -497,7 +496,7 @@ function renderTable(card, item) {
     const k = sel.value;
     const labels = rows.map((r, i) => (labelKey ? (typeof r[labelKey] === "object" ? JSON.stringify(r[labelKey]) : String(r[labelKey])) : String(i + 1)));
     draw(plot, [{ x: labels, y: rows.map((r) => r[k]), type: "bar", name: withUnit(k), marker: { color: color(0) } }], {
-      title: { text: `${nameUnit(k).label} per ${labelKey ? nameUnit(labelKey).label : "row"}` },
+      title: { text: `${nameUnit(k).label} per ${labelKey ? nameUnit(labelKey).label : "row"}`.replace(/^./, (c) => c.toUpperCase()) },
       xaxis: { title: { text: labelKey ? withUnit(labelKey) : "row" }, type: "category" },
       yaxis: { title: { text: withUnit(k) } },
     });

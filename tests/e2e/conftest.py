@@ -153,12 +153,12 @@ def page(browser, service):
     assert not errors, f"uncaught errors in the page: {errors}"
 
 
-def shot(page, name: str) -> Path:
-    """Full-page screenshot to tests/_artifacts/screenshots/NAME.png."""
+def shot(page, name: str, full_page: bool = True) -> Path:
+    """Screenshot (whole page by default) to tests/_artifacts/screenshots/NAME.png."""
     SHOTS.mkdir(parents=True, exist_ok=True)
     path = SHOTS / f"{name}.png"
     page.wait_for_timeout(300)  # let Plotly finish its transitions
-    page.screenshot(path=str(path), full_page=True)
+    page.screenshot(path=str(path), full_page=full_page)
     return path
 
 

@@ -87,6 +87,12 @@ def test_sign_in_wrong_token_then_right_then_sign_out(page, service, helpers):
     page.wait_for_selector("#token")
     assert "signed out" in page.inner_text("#token-error")
     assert page.evaluate("sessionStorage.getItem('railcorr.token')") is None
+    # A token that stops working mid-session (revoked, expired) sends the user
+    # back to sign in, saying why.
+    page.evaluate("sessionStorage.setItem('railcorr.token', 'rc_revoked')")
+    page.goto(service.base_url + "/#/archive")
+    page.wait_for_selector("#token-error:not([hidden])")
+    assert "refused your token" in page.inner_text("#token-error")
 
 
 def test_bad_fields_show_client_and_server_messages(page, service, helpers):
@@ -96,6 +102,8 @@ def test_bad_fields_show_client_and_server_messages(page, service, helpers):
     # Client side, as you type: the bound and the unit from the schema.
     field(page, "speed_kmh").fill("900")
     assert error_of(page, "speed_kmh") == "must be at most 500 km/h"
+    assert field(page, "speed_kmh").get_attribute("aria-invalid") == "true"
+    helpers.shot(page, "new-study-client-error", full_page=False)
     field(page, "speed_kmh").fill("abc")
     assert "not a number" in error_of(page, "speed_kmh")
     field(page, "speed_kmh").fill("140")
@@ -148,6 +156,13 @@ def test_modal_study_from_form_modes_table_and_shape(page, service, helpers):
     page.wait_for_function("() => document.querySelector('.plot[data-kind=mode-shape]').layout.title.text.startsWith('Mode 1')")
     assert "Solver version" in page.inner_text(".run-meta")
     helpers.shot(page, "run-modal")
+    # "Edit as new" fills the form with this run's input.
+    page.click("a:has-text('Edit as new')")
+    page.wait_for_selector("[data-path='model.element_length_m']")
+    assert field(page, "kind").input_value() == "modal"
+    assert field(page, "model.preset").input_value() == "paper-rig"
+    assert float(field(page, "model.element_length_m").input_value()) == 0.02
+    assert float(field(page, "fmax_hz").input_value()) == 3000
 
 
 def test_download_csv_of_a_result(page, service, helpers):

@@ -149,7 +149,7 @@ export async function render(view, ctx) {
           anchor.after(card);
           anchor = card;
           const update = () => draw(plot, variants.map((v, i) => ({ x: v.arrays[v.meta?.axis || "x_m"], y: v.arrays[sel.value], type: "scatter", mode: "lines", name: `${key} ${labels[i]}`, line: { color: color(i), width: 1.2 } })), {
-            title: { text: `${nameUnit(sel.value).label} per ${key}` },
+            title: { text: `${nameUnit(sel.value).label} per ${key}`.replace(/^./, (c) => c.toUpperCase()) },
             xaxis: { title: { text: "wheel position along the rail (m)" } },
             yaxis: { title: { text: withUnit(sel.value) } },
           });
