@@ -206,7 +206,7 @@ def main():
     doc = HERE / "validation.md"
     text = doc.read_text()
     for key, body in (("families", table), ("convergence", convergence)):
-        text = re.sub(rf"(<!-- {key}:begin -->\n).*?(\n<!-- {key}:end -->)", lambda m: m.group(1) + body + m.group(2), text, flags=re.S)
+        text = re.sub(rf"(<!-- {key}:begin -->\n).*?(<!-- {key}:end -->)", lambda m: m.group(1) + body + "\n" + m.group(2), text, flags=re.S)
     doc.write_text(text)
     print(table)
     print(convergence)
