@@ -207,12 +207,15 @@ def _pg_up() -> bool:
 def main() -> int:
     import platform
 
-    report = {"machine": {"cpus": len(os.sched_getaffinity(0)), "python": platform.python_version()},
+    # The load average says whether other work shared the CPUs while measuring.
+    report = {"machine": {"cpus": len(os.sched_getaffinity(0)), "python": platform.python_version(),
+                          "load_average_1min_at_start": round(os.getloadavg()[0], 2)},
               "embedded": bench("sqlite")}
     print(json.dumps(report["embedded"], indent=2), flush=True)
     if _pg_up():
         report["team"] = bench("postgres")
         print(json.dumps(report["team"], indent=2), flush=True)
+    report["machine"]["load_average_1min_at_end"] = round(os.getloadavg()[0], 2)
     out = ROOT / "bench" / "results" / "api.json"
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(report, indent=2))

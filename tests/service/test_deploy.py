@@ -172,3 +172,52 @@ def test_openapi_is_complete(tmp_path):
     assert not missing, missing
     assert not unitless, unitless
     assert len(doc["paths"]) >= 15
+
+
+def test_missing_dashboard_does_not_break_the_app(tmp_path):
+    from fastapi.testclient import TestClient
+
+    from railcorr_api.api import create_app
+
+    app = create_app(Settings(data_dir=tmp_path, frontend_dir=tmp_path / "nowhere", reaper_in_api=False),
+                     enqueue=lambda *_: None)
+    with TestClient(app) as c:
+        page = c.get("/")
+        assert page.status_code == 200 and "/docs" in page.text
+        assert c.get("/static/js/app.js").status_code == 404
+        assert c.get("/api/health").json()["database"] == "ok"
+
+
+def test_soft_time_limit_fails_the_run_with_its_reason(tmp_path):
+    """A run past RAILCORR_RUN_TIME_LIMIT_S ends 'failed' saying so (Celery's soft limit in the pool child)."""
+    from railcorr.schema import parse_study
+    from railcorr_api import service
+    from railcorr_api.security import ensure_team_user
+    from service_harness import SLOW_MODAL
+
+    env = _base_env(tmp_path / "data", "limit-test")
+    env.update(RAILCORR_RUN_TIME_LIMIT_S="2", RAILCORR_TEST_WAIT_S="30", RAILCORR_HARD_TIME_LIMIT_MARGIN_S="5")
+    url = f"sqlite:///{tmp_path / 'data' / 'railcorr.db'}"
+    db.migrate(url)
+    with db.session_scope(url) as s:
+        user = ensure_team_user(s, "t", "u")
+        run, _ = service.create_run(s, user.team_id, parse_study(SLOW_MODAL))
+        run_id = run.id
+    worker = subprocess.Popen([sys.executable, "-m", "celery", "-A", "railcorr_worker.app", "worker", "--pool=prefork",
+                               "--concurrency=1", "-Q", "limit-test", "--loglevel=WARNING"], env=env, cwd=ROOT,
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    try:
+        subprocess.run([sys.executable, "-c", f"from railcorr_worker.app import enqueue; enqueue({run_id!r}, 1)"],
+                       env=env, check=True)
+
+        def final():
+            with db.session_scope(url) as s:
+                r = s.get(service.Run, run_id)
+                return (r.status, r.error) if r.status in ("succeeded", "failed", "cancelled") else None
+
+        status, error = wait_for(final, 60, "the time limit to end the run")
+        assert status == "failed" and "time limit of 2 s" in error
+    finally:
+        os.killpg(worker.pid, signal.SIGKILL)
+        worker.wait(10)
+        db.dispose(url)
