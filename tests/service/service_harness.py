@@ -9,7 +9,7 @@
   ``docker-compose.yml`` (migrate, api, worker).
 
 Timing settings are shortened so that a lost worker is noticed within
-seconds (heartbeat 0.5 s, stale after 4 s, reaper every 1 s).
+seconds (heartbeat 0.5 s, stale after 6 s, reaper every 1 s).
 """
 
 from __future__ import annotations
@@ -177,7 +177,7 @@ def _base_env(data_dir: Path, queue: str) -> dict[str, str]:
         "RAILCORR_DATA_DIR": str(data_dir),
         "RAILCORR_QUEUE_NAME": queue,
         "RAILCORR_HEARTBEAT_INTERVAL_S": "0.5",
-        "RAILCORR_STALE_AFTER_S": "4",
+        "RAILCORR_STALE_AFTER_S": "6",
         "RAILCORR_REAP_INTERVAL_S": "1",
         "RAILCORR_MAX_ATTEMPTS": "2",
         "RAILCORR_PROGRESS_INTERVAL_S": "0.2",

@@ -221,3 +221,32 @@ def test_soft_time_limit_fails_the_run_with_its_reason(tmp_path):
         os.killpg(worker.pid, signal.SIGKILL)
         worker.wait(10)
         db.dispose(url)
+
+
+API_IMPORTS = r"""
+import sys, tempfile
+from fastapi.testclient import TestClient
+from railcorr_api.api import create_app
+from railcorr_api.settings import Settings
+from railcorr_api import db
+from railcorr_api.security import create_token
+s = Settings(data_dir=tempfile.mkdtemp(), reaper_in_api=False)
+with TestClient(create_app(s, enqueue=lambda *a: None)) as c:
+    with db.session_scope(s.effective_database_url) as ss:
+        h = {"Authorization": "Bearer " + create_token(ss, "t")}
+    spec = {"kind": "modal", "model": {"preset": "paper-rig"}, "fmax_hz": 1000}
+    rid = c.post("/api/runs", json={"spec": spec}, headers=h).json()["id"]
+    for path in ("/api/health", "/api/schema/study", "/api/presets", "/api/runs", f"/api/runs/{rid}",
+                 f"/api/runs/{rid}/results", "/openapi.json"):
+        assert c.get(path, headers=h).status_code == 200, path
+    c.post("/api/sweeps", json={"spec": {"kind": "sweep", "base": spec, "grid": {"model.constraint": [1, 2]}}}, headers=h)
+bad = sorted(m for m in sys.modules if m == "numba" or m.startswith(("numba.", "railcorr.studies", "railcorr.fe", "railcorr.solvers")))
+print(",".join(bad))
+"""
+
+
+def test_api_process_never_imports_the_solver():
+    out = subprocess.run([sys.executable, "-c", API_IMPORTS], capture_output=True, text=True, cwd=ROOT,
+                         env={**os.environ, "PYTHONWARNINGS": "ignore"})
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert out.stdout.strip() == "", out.stdout
