@@ -193,3 +193,18 @@ def test_modal_study_result_layout():
     assert item.arrays["energy_fractions"].shape == (nm, 5)
     assert item.meta["energy_components"] == list(FAMILY_NAMES)
     assert len(item.meta["families"]) == nm
+
+
+def test_graded_mesh_keeps_required_points_and_element_limits():
+    from railcorr.models.mesh import graded_nodes
+
+    required = [0.07, 0.14, 1.234, 2.5]
+    x = graded_nodes(0.0, 3.0, required, [(0.0, 3.0, 0.1), (1.0, 2.0, 0.01)])
+    for r in required:
+        assert np.min(np.abs(x - r)) < 1e-12  # every required point is a node
+    h = np.diff(x)
+    mid = 0.5 * (x[1:] + x[:-1])
+    assert np.all(h > 0)
+    assert h[(mid > 1.0) & (mid < 2.0)].max() <= 0.01 + 1e-12
+    assert h.max() <= 0.1 + 1e-12
+    assert x[0] == 0.0 and x[-1] == 3.0
