@@ -164,3 +164,26 @@ def test_sturm_count_equals_dense_count():
     for f in (50.0, 1000.0, 5000.0):
         lam = (2 * np.pi * f) ** 2
         assert sturm_count(K, M, lam) == np.sum(dense < lam)
+
+
+def test_lateral_plane_timoshenko_and_free_free_torsion():
+    # The x-y plane (v, theta_z) uses I_z and the lateral shear area: a beam
+    # 0.2 m wide and 0.1 m deep bends laterally like the vertical test beam.
+    L, ne = 1.0, 80
+    sec = rectangle_section(0.2, 0.1)
+    s, nodes, _ = beam_structure(L, ne, sec)
+    keep_only(s, nodes, [1, 5])
+    s.fix([nodes[0], nodes[-1]], [1])
+    f, *_ = frequencies(s, 20000.0)
+    ref = tb.timoshenko_ss_hz(np.arange(1, 5), L, E, G, RHO, sec.area_m2, sec.second_moment_z_m4, sec.shear_area_y_m2)
+    np.testing.assert_allclose(f[:4], ref, rtol=1e-3)  # as the vertical-plane test
+    # Torsion: linear elements, free-free, f_n = n c_T / 2L with
+    # c_T = sqrt(G J / (rho I_p)), I_p = I_y + I_z; consistent-mass linear
+    # elements overestimate by (k h)^2 / 24 = 1.03e-3 at n = 4: 1.5e-3.
+    s, nodes, _ = beam_structure(L, ne, sec)
+    keep_only(s, nodes, [3])
+    f, *_ = frequencies(s, 20000.0)
+    c_t = np.sqrt(G * sec.torsion_constant_m4 / (RHO * (sec.second_moment_y_m4 + sec.second_moment_z_m4)))
+    n = np.arange(1, 5)
+    np.testing.assert_allclose(f[:4], n * c_t / (2 * L), rtol=1.5e-3)
+    assert np.all(f[:4] >= n * c_t / (2 * L))
