@@ -117,10 +117,12 @@ def convergence() -> None:
     hertz = wheel_rail_hertz(0.46, 0.3, e, nu)
     contact = ContactParameters(hertz, 0.4, e / (2 * (1 + nu)), nu)
     a0 = hertz.semi_axes_m(veh.static_wheel_load_n)[0]
-    tracks = {
-        "patch": _reduce(model, modal, x0 - 0.05, x0 + 0.55, fmax_all, a0),
-        "point": _reduce(model, modal, x0 - 0.05, x0 + 0.55, fmax_all, None),
-    }
+    full = _reduce(model, modal, x0 - 0.05, x0 + 0.55, fmax_all, a0)
+    no_residual = _reduce(model, modal, x0 - 0.05, x0 + 0.55, fmax_all, a0)
+    no_residual.static_z = None
+    point = _reduce(model, modal, x0 - 0.05, x0 + 0.55, fmax_all, None)
+    point.static_z = None
+    tracks = {"default": full, "no residual": no_residual, "point, no residual": point}
     v = study.speed_m_per_s
 
     def measure(tr, dt):
@@ -128,8 +130,8 @@ def convergence() -> None:
         xr = r["x_m"] - x0
         out = {}
         for key in ("normal_force_n", "longitudinal_force_n"):
-            _, sig = resample_uniform(xr, r[key], SAMPLE_M, SETTLE_M, 0.48)
-            out[key] = float(np.sqrt(np.mean(bandpass(sig, SAMPLE_M) ** 2)))
+            xs, sig = resample_uniform(xr, r[key], SAMPLE_M, 0.0, 0.48)
+            out[key] = float(np.sqrt(np.mean(bandpass(sig, SAMPLE_M)[xs >= SETTLE_M] ** 2)))
         return out, tr.mode_count
 
     modes = {}
@@ -140,23 +142,23 @@ def convergence() -> None:
             modes[variant].append({"mode_fmax_hz": fm, "modes": count, **vals})
     steps = []
     for dt in (8e-6, 4e-6, 2e-6, 1e-6, 0.5e-6):
-        vals, _ = measure(tracks["patch"].truncated(4000.0), dt)
+        vals, _ = measure(tracks["default"].truncated(6000.0), dt)
         steps.append({"time_step_s": dt, **vals})
     numbers["convergence"] = {"modes": modes, "time_step": steps, "patch_half_length_m": a0}
     fig, ax = plt.subplots(1, 2, figsize=(11, 3.8))
     for key, lab, col in (("longitudinal_force_n", "longitudinal", "C0"), ("normal_force_n", "normal", "C1")):
-        for variant, style in (("patch", "o-"), ("point", "x--")):
+        for variant, style in (("default", "o-"), ("no residual", "s--"), ("point, no residual", "x:")):
             rows = modes[variant]
-            ref = modes["patch"][-1][key]
+            ref = modes["default"][-1][key]
             ax[0].plot([m["mode_fmax_hz"] for m in rows], [m[key] / ref for m in rows], style, color=col,
-                       label=f"{lab}, {variant} contact")
+                       label=f"{lab}, {variant}")
         ref = steps[-1][key]
         ax[1].semilogx([s["time_step_s"] for s in steps], [s[key] / ref for s in steps], "o-", color=col, label=lab)
-    ax[0].axvline(4000.0, color="k", ls=":", lw=0.8)
+    ax[0].axvline(6000.0, color="k", ls=":", lw=0.8)
     ax[0].set_xlabel("modes kept up to, Hz (dt = 1 us)")
-    ax[0].set_ylabel("band-passed force RMS / patch at 7 kHz")
+    ax[0].set_ylabel("band-passed force RMS / default at 7 kHz")
     ax[1].axvline(2e-6, color="k", ls=":", lw=0.8)
-    ax[1].set_xlabel("time step, s (modes to 4 kHz, patch contact)")
+    ax[1].set_xlabel("time step, s (modes to 6 kHz, default contact)")
     ax[1].set_ylabel("band-passed force RMS / finest step")
     for a in ax:
         a.legend(fontsize=7)

@@ -46,15 +46,23 @@ def fluctuation_rms(signal: np.ndarray, dx_m: float, band_m: tuple[float, float]
     return float(np.sqrt(np.mean(bandpass(signal, dx_m, band_m) ** 2)))
 
 
-def wavelength_psd(signal: np.ndarray, dx_m: float, segment_m: float = 0.4) -> tuple[np.ndarray, np.ndarray]:
+def wavelength_psd(signal: np.ndarray, dx_m: float, segment_m: float | None = None,
+                   zero_pad: int = 4) -> tuple[np.ndarray, np.ndarray]:
     """Welch PSD over spatial frequency; returns ``(wavelength_m, psd)`` without the zero frequency.
 
-    ``segment_m`` sets the resolution: 1/segment_m cycles/m (0.4 m: 2.5 /m,
-    i.e. about 4 mm at 40 mm wavelength).
+    ``segment_m`` sets the resolution, 1/segment_m cycles/m; the default (None)
+    is one Hann-windowed segment over the whole signal, because a single wheel
+    passage of about a metre is short: 1.1 m gives 0.9 /m, i.e. 35 Hz at
+    140 km/h, enough to tell neighbouring longitudinal modes (about 120 Hz
+    apart) from each other. ``zero_pad`` interpolates the spectrum (FFT length
+    ``zero_pad`` times the segment) so peaks are located between the bins; it
+    does not add resolution.
     """
-    nper = min(len(signal), max(8, int(round(segment_m / dx_m))))
+    n = len(signal)
+    nper = n if segment_m is None else min(n, max(8, int(round(segment_m / dx_m))))
+    nfft = int(2 ** np.ceil(np.log2(zero_pad * nper)))
     k, psd = welch(np.asarray(signal, dtype=float) - np.mean(signal), fs=1.0 / dx_m, nperseg=nper,
-                   noverlap=nper // 2, window="hann", detrend="constant")
+                   noverlap=nper // 2, nfft=nfft, window="hann", detrend="constant")
     keep = k > 0
     return 1.0 / k[keep], psd[keep]
 

@@ -11,8 +11,8 @@ Trend removal: the *initial differential wear* is what makes the profile
 uneven at corrugation wavelengths. The smooth trend is taken as everything
 longer than ``trend_wavelength_m`` (default 0.2 m, i.e. 2.5 times the longest
 corrugation wavelength of 80 mm), obtained with a zero-phase 2nd-order
-Butterworth low-pass over distance (``sosfiltfilt``, edges padded by
-reflection); the differential wear is the wear minus that trend. A low-pass
+Butterworth low-pass over distance (``sosfiltfilt``, edges padded by odd
+reflection, which continues a sloping trend instead of folding it); the differential wear is the wear minus that trend. A low-pass
 rather than a polynomial fit keeps the slow variations over a sleeper span
 (0.6 m) and the start-up of the run in the trend, where they belong.
 """
@@ -32,7 +32,7 @@ def smooth_trend(signal: np.ndarray, dx_m: float, trend_wavelength_m: float = 0.
     """Zero-phase low-pass of ``signal`` sampled every ``dx_m``: its components longer than ``trend_wavelength_m``."""
     fs = 1.0 / dx_m  # samples per metre
     sos = butter(2, 1.0 / trend_wavelength_m, btype="low", fs=fs, output="sos")
-    return sosfiltfilt(sos, signal, padtype="even")
+    return sosfiltfilt(sos, signal, padtype="odd")
 
 
 def differential_wear_m(wear_m: np.ndarray, dx_m: float, trend_wavelength_m: float = 0.2) -> np.ndarray:

@@ -11,8 +11,8 @@ ranks them by the fluctuation of the longitudinal force.
 
 Analysis window: the first ``SETTLE_M`` after O (the wheel's start-up) and
 the last ``END_MARGIN_M`` (rail points there have not crossed the whole
-patch yet) are left out of fluctuations and spectra; the full histories are
-still in the result items.
+patch yet) are left out of fluctuations, spectra and the result items; the
+band-pass filters run over the record from O before the window is cut.
 """
 
 from __future__ import annotations
@@ -23,7 +23,7 @@ import numpy as np
 
 from ..contact.hertz import RAIL_54E1_CROWN_RADIUS_M, wheel_rail_hertz
 from ..models.vehicle import vehicle_parameters
-from ..post.corrugation import bandpass, dominant_peaks, fluctuation_rms, match_modes, resample_uniform, wavelength_psd
+from ..post.corrugation import bandpass, dominant_peaks, match_modes, resample_uniform, wavelength_psd
 from ..post.wear import differential_wear_m, wear_depth_m
 from ..results import ResultItem, StudyResult
 from ..solvers.transient import ContactParameters, WearGrid, reduction_from_modes, simulate
@@ -97,23 +97,30 @@ def simulate_track(study, model_spec, progress: Progress, should_stop: ShouldSto
                    progress=scaled(progress, 0.32, 0.95), should_stop=should_stop)
     progress(0.95, "post-processing")
 
-    # --- signals over distance from O, resampled uniformly
+    # --- signals over distance from O, resampled uniformly. Band-passes run
+    # over the whole record (so their edge transients fall mostly in the
+    # start-up part) and are then cut to the analysis window.
     x_rel = res["x_m"] - x0
     a0, a1 = SETTLE_M, run - END_MARGIN_M
-    xs, normal = resample_uniform(x_rel, res["normal_force_n"], SAMPLE_M, a0, a1)
-    _, longitudinal = resample_uniform(x_rel, res["longitudinal_force_n"], SAMPLE_M, a0, a1)
-    _, creep = resample_uniform(x_rel, res["creepage"], SAMPLE_M, a0, a1)
+    xs_all, normal_all = resample_uniform(x_rel, res["normal_force_n"], SAMPLE_M, 0.0, a1)
+    _, long_all = resample_uniform(x_rel, res["longitudinal_force_n"], SAMPLE_M, 0.0, a1)
+    _, creep_all = resample_uniform(x_rel, res["creepage"], SAMPLE_M, 0.0, a1)
     work_centre = res.frictional_work_j_per_m2[len(grid.y_m) // 2]
     wear_all = wear_depth_m(work_centre, study.wear_coefficient_m2_per_n)
-    xw = grid.x_m - x0
-    sel = (xw >= a0 - 1e-12) & (xw <= a1 + 1e-12)
-    xw, wear = xw[sel], wear_all[sel]
-    diff = differential_wear_m(wear, SAMPLE_M)
+    xw_all = grid.x_m - x0
+    upto = xw_all <= a1 + 1e-12
+    xw_all, wear_all = xw_all[upto], wear_all[upto]
+    diff_all = differential_wear_m(wear_all, SAMPLE_M)
+    win = xs_all >= a0 - 1e-12
+    winw = xw_all >= a0 - 1e-12
+    xs, normal, longitudinal, creep = xs_all[win], normal_all[win], long_all[win], creep_all[win]
+    xw, wear, diff = xw_all[winw], wear_all[winw], diff_all[winw]
     bp = {
-        "normal": bandpass(normal, SAMPLE_M),
-        "longitudinal": bandpass(longitudinal, SAMPLE_M),
-        "wear": bandpass(diff, SAMPLE_M),
+        "normal": bandpass(normal_all, SAMPLE_M)[win],
+        "longitudinal": bandpass(long_all, SAMPLE_M)[win],
+        "wear": bandpass(diff_all, SAMPLE_M)[winw],
     }
+    rms = {key: float(np.sqrt(np.mean(val**2))) for key, val in bp.items()}
     lam, psd_n = wavelength_psd(bp["normal"], SAMPLE_M)
     _, psd_l = wavelength_psd(bp["longitudinal"], SAMPLE_M)
     lam_w, psd_w = wavelength_psd(bp["wear"], SAMPLE_M)
@@ -122,11 +129,10 @@ def simulate_track(study, model_spec, progress: Progress, should_stop: ShouldSto
     peaks_w = dominant_peaks(lam_w, psd_w, speed)
     matches = match_modes(peaks_l, modal.frequency_hz, modal.families)
     blocks = {
-        "longitudinal_force": {"mean_n": float(np.mean(longitudinal)),
-                               "fluctuation_rms_n": fluctuation_rms(longitudinal, SAMPLE_M), "peaks": peaks_l},
-        "normal_force": {"mean_n": float(np.mean(normal)), "fluctuation_rms_n": fluctuation_rms(normal, SAMPLE_M),
-                         "peaks": peaks_n},
-        "wear": {"mean_m": float(np.mean(wear)), "fluctuation_rms_m": fluctuation_rms(diff, SAMPLE_M), "peaks": peaks_w},
+        "longitudinal_force": {"mean_n": float(np.mean(longitudinal)), "fluctuation_rms_n": rms["longitudinal"],
+                               "peaks": peaks_l},
+        "normal_force": {"mean_n": float(np.mean(normal)), "fluctuation_rms_n": rms["normal"], "peaks": peaks_n},
+        "wear": {"mean_m": float(np.mean(wear)), "fluctuation_rms_m": rms["wear"], "peaks": peaks_w},
     }
     signals = {
         "x_m": xs,
