@@ -71,6 +71,8 @@ def test_rig_example_runs(capsys):
         ({"fmax_hz": 1.0e6}, "fmax_hz", "20000"),
         ({"model": {"preset": "paper-rig"}, "excitation_position": 12}, "excitation_position", "10"),
         ({"impact_count": 0}, "impact_count", ">= 1"),
+        ({"sample_rate_hz": 5000}, "fmax_hz", "2000 Hz"),  # above the analyser's 0.4 fs pass band
+        ({"pulse_duration_s": 1e-3}, "fmax_hz", "1000 Hz"),  # a soft tip cannot excite 3 kHz
     ],
 )
 def test_bad_input_exits_nonzero_naming_field_and_range(tmp_path, capsys, change, field, allowed):

@@ -292,10 +292,22 @@ class HammerStudy(StrictModel):
                 f"excitation_position: must be between 1 and {count} for preset '{self.model.preset}' "
                 f"(got {self.excitation_position})"
             )
-        nyquist = self.sample_rate_hz / 2.0
-        if self.fmax_hz > nyquist:
+        # The simulated analyser's anti-aliasing filter passes up to 0.4 x the
+        # sample rate (its stop band starts at Nyquist), as common analysers do.
+        passband = 0.4 * self.sample_rate_hz
+        if self.fmax_hz > passband:
             raise ValueError(
-                f"fmax_hz: must be at most half the sample rate ({nyquist:g} Hz) (got {self.fmax_hz:g})"
+                f"fmax_hz: must be at most 0.4 x sample_rate_hz ({passband:g} Hz, the anti-aliasing pass band) "
+                f"(got {self.fmax_hz:g})"
+            )
+        # A half-sine of duration T has lost 10 dB at f = 1 / T and has its
+        # first spectral zero at 1.5 / T: above 1 / T the hammer does not excite
+        # the structure enough for an FRF (a softer tip = a longer pulse).
+        pulse_limit = 1.0 / self.pulse_duration_s
+        if self.fmax_hz > pulse_limit:
+            raise ValueError(
+                f"fmax_hz: must be at most 1 / pulse_duration_s ({pulse_limit:g} Hz) for the pulse to excite it "
+                f"(got {self.fmax_hz:g}); shorten pulse_duration_s or lower fmax_hz"
             )
         return self
 
