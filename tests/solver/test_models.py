@@ -155,6 +155,28 @@ def test_free_rig_rail_longitudinal_modes_follow_the_bar_formula():
     assert compression.size == 6  # 6 x 1616 Hz < 10 kHz < 7 x 1616 Hz
 
 
+def test_free_rig_rail_vertical_bending_modes():
+    from railcorr.fe import textbook as tb
+
+    rig = build_model(RigModel(constraint=1))
+    res = modal_analysis(rig, 3000.0)
+    sec = rig.info["rail_section"]
+    vertical = np.array([f for f, fam in zip(res.frequency_hz, res.families) if fam == "vertical"])
+    bending = vertical[vertical > 50.0]  # below: the rail bouncing and pitching on the blocks
+    bl = tb.free_free_beta_l(6)
+    eb = tb.euler_bernoulli_hz(bl, 1.6, E, sec["second_moment_y_m4"], RHO, sec["area_m2"])
+    # First-order Rayleigh-Timoshenko correction of a free-free beam:
+    # f ~ f_EB [1 - (beta r)^2 (1 + E / (kappa G)) / 2], r^2 = I / A; it is
+    # 1-5 % for modes 2-5 here and its own error is second order (< 0.3 %).
+    r2 = sec["second_moment_y_m4"] / sec["area_m2"]
+    kappa = sec["shear_area_z_m2"] / sec["area_m2"]
+    corrected = eb * (1 - (bl / 1.6) ** 2 * r2 * (1 + 2 * 1.3 / kappa) / 2)
+    np.testing.assert_allclose(bending[1:5], corrected[1:5], rtol=1.5e-2)
+    # Mode 1 has its antinodes at the rail ends, right over the styrofoam
+    # blocks, which raise it (by ~6 %, estimate in docs/parameters.md).
+    assert corrected[0] < bending[0] < 1.1 * corrected[0]
+
+
 def test_rig_constraint_types_order_the_compression_modes():
     first = {}
     counts = {}

@@ -46,11 +46,12 @@ ACCELEROMETER_SPACING_M = 0.2
 #: Per-fastening stiffness (N/m) and damping (N s/m) of each constraint type.
 #: None = rigid (penalty). Sources: docs/parameters.md.
 CONSTRAINT_TYPES: dict[int, dict] = {
-    # 1: soft styrofoam blocks at the rail ends only. Longitudinal 0.3 kN/m
-    # (paper 4.1.4); vertical / lateral: an EPS block (E ~ 5 MPa, G ~ 2 MPa,
-    # ~50 x 28 mm contact, 50 mm tall) gives ~1e5 N/m in compression and
-    # ~3e4 N/m in shear (estimate).
-    1: dict(vertical=(1.0e5, 0.0), longitudinal=(3.0e2, 0.0), lateral=(3.0e4, 0.0), ends_only=True),
+    # 1: soft styrofoam blocks at the rail ends only, "free vibrations"
+    # (paper 2.3.1). Longitudinal 0.3 kN/m (paper 4.1.4); vertical 20 kN/m
+    # and lateral 5 kN/m per block are estimates for a soft foam block: the
+    # 3.9 kg rail sags about 1 mm and bounces at ~16 Hz, well below its first
+    # free-free bending mode (~80 Hz), which the blocks raise by ~8 %.
+    1: dict(vertical=(2.0e4, 0.0), longitudinal=(3.0e2, 0.0), lateral=(5.0e3, 0.0), ends_only=True),
     # 2: rail pads with half-tight clip 1 (toe load 0.4 kN, half of type 3).
     # The pad carries the same vertical stiffness (paper 4.1.3: tightness has
     # an insignificant influence on the vertical FRFs); the clamp-dependent
