@@ -68,10 +68,16 @@ def test_peaks_odss_and_free_rail_dispersion(free_rig_result):
     frf = result.item("frf")
     f = frf.arrays["frequency_hz"]
     x_rows = [i for i, r in enumerate(frf.meta["rows"]) if r["direction"] == "x"]
-    for o in s["ods"][:3]:
-        i = int(np.argmin(np.abs(f - o["frequency_hz"])))
-        expected = frf.arrays["receptance_m_per_n"][x_rows, i].imag
-        assert np.max(np.abs(np.array(o["values"]) - expected)) < 0.5 * np.abs(expected).max()
+    im = frf.arrays["receptance_m_per_n"][x_rows].imag
+    for o in s["ods"]:
+        # the peak frequency falls between lines: linear interpolation of Im H
+        # (the summary's frequency is rounded to 1 mHz, hence 1e-4 of the peak)
+        expected = np.array([np.interp(o["frequency_hz"], f, row) for row in im])
+        assert np.allclose(o["values"], expected, rtol=0.0, atol=1e-4 * np.abs(expected).max())
+    ods = result.item("ods")
+    assert ods.arrays["values_m_per_n"].shape == (f.size, 10)
+    assert np.array_equal(ods.arrays["values_m_per_n"], im.T)
+    assert ods.meta["peak_frequencies_hz"] == [o["frequency_hz"] for o in s["ods"]]
     # Free rail (constraint 1): the longitudinal series lies on f = c k / (2 pi)
     # (paper Fig. 11, branch II); beam axial motion is exactly a rod, the FE and
     # the soft supports shift it by < 0.1 %, so 1 % is asked.

@@ -62,7 +62,7 @@ def run(study: Any, progress: Progress, should_stop: ShouldStop) -> StudyResult:
     from ..models import build_model
     from ..post.dispersion import dispersion_by_family
     from ..post.frf import estimate_frf
-    from ..post.ods import ods_at
+    from ..post.ods import ods_at, ods_matrix
     from ..post.peaks import find_frf_peaks
     from ..solvers.harmonic import reduce_system
     from ..solvers.impact import simulate_impact
@@ -260,11 +260,14 @@ def run(study: Any, progress: Progress, should_stop: ShouldStop) -> StudyResult:
         ResultItem(
             name="ods",
             type="ods",
-            arrays={"frequency_hz": peak_f, "positions_m": positions, "values_m_per_n": ods_values},
+            # Every frequency line (for a slider / animation); the peaks' ODS
+            # are in the summary and their frequencies in the meta.
+            arrays={"frequency_hz": freq, "positions_m": positions, "values_m_per_n": ods_matrix(block)},
             meta={
                 "axis": "frequency_hz",
                 "direction": study.direction,
-                "description": "ODS by paper Eq. 3 (Im of the Eq. 2 receptance) at the driving-point peaks.",
+                "peak_frequencies_hz": [round(float(f), 3) for f in peak_f],
+                "description": "ODS by paper Eq. 3: Im of the Eq. 2 receptance in the excited direction at every position.",
             },
         ),
         modes_item(model, modal),
