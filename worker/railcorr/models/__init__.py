@@ -1,7 +1,18 @@
 """Model presets: ``build_model(spec)`` turns a validated schema model into an :class:`FEModel`.
 
 ``paper-track`` (:mod:`.track`) and ``paper-rig`` (:mod:`.rig`); the vehicle
-of the rolling studies lives in :mod:`.vehicle` (another module's concern).
+of the rolling studies lives in :mod:`.vehicle`. From a script or notebook::
+
+    from railcorr.schema import TrackModel, RigModel
+    from railcorr.models import build_model
+    from railcorr.solvers.modal import modal_analysis
+
+    model = build_model(TrackModel(longitudinal="type-II"))
+    modes = modal_analysis(model, fmax_hz=2000.0)
+    modes.frequency_hz, modes.families, modes.energy_fractions
+    head_x = model.readout_operator("x") @ modes.shapes   # (20, m) railhead x at positions 1-20
+
+Parameters and their sources: docs/parameters.md; checks: docs/validation.md.
 """
 
 from __future__ import annotations
