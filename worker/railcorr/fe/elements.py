@@ -146,11 +146,11 @@ def timoshenko_beam_matrices(
         torsion_constant_m4,
         shear_area_y_m2,
         shear_area_z_m2,
-        second_moment_y_m4 if polar_moment_m4 is None else polar_moment_m4,
+        np.nan if polar_moment_m4 is None else polar_moment_m4,
     )
     L, E, G, rho, A, Iy, Iz, J, Asy, Asz, Ip = (np.asarray(a, float) for a in arrays)
     if polar_moment_m4 is None:
-        Ip = Iy + Iz
+        Ip = Iy + Iz  # rotation about the centroid
     ne = L.size
     K = np.zeros((ne, 12, 12))
     Mm = np.zeros((ne, 12, 12))
