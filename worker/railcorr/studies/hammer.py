@@ -202,6 +202,7 @@ def run(study: Any, progress: Progress, should_stop: ShouldStop) -> StudyResult:
         "fmax_hz": study.fmax_hz,
         "frequency_resolution_hz": float(df),
         "peaks": peak_rows,
+        "peak_magnitude_unit": "m/N (receptance at the hammer point, excited direction)",
         "ods": ods_summary,
         "excitation": excitation,
         "windows": windows,
