@@ -181,10 +181,8 @@ def reduce_system(
     m = w.size
     Bo = out_operator
     Bi = in_operator
-    phi_o = np.asarray(Bo @ phi) if not sp.issparse(Bo) else np.asarray((Bo @ phi))
-    phi_i = np.asarray(Bi @ phi) if not sp.issparse(Bi) else np.asarray((Bi @ phi))
-    phi_o = np.atleast_2d(phi_o)
-    phi_i = np.atleast_2d(phi_i)
+    phi_o = np.atleast_2d(np.asarray(Bo @ phi))  # (r, m) shapes at the outputs
+    phi_i = np.atleast_2d(np.asarray(Bi @ phi))  # (q, m) shapes at the inputs
 
     cm = np.zeros((m, m))
     if C is not None and (not sp.issparse(C) or C.nnz > 0):
