@@ -54,6 +54,29 @@ def test_track_rail_mass_and_symmetry(track):
         assert abs(mat - mat.T).max() <= 1e-9 * abs(mat).max()
 
 
+@pytest.mark.parametrize(
+    "lon, k_per_fastening, c_per_fastening",
+    [("type-II", 125e6, 5e3), ("type-I", 1.5e3, 0.0), ("degraded", 100e6, 0.0), ("nominal", 300e6, 0.0), ({"stiffness_n_per_m": 4e7, "damping_ns_per_m": 2e3}, 4e7, 2e3)],
+)
+def test_fastening_values_are_per_fastening(lon, k_per_fastening, c_per_fastening):
+    # A uniform axial rail translation stretches every longitudinal spring by
+    # the same amount (theta_y = 0, so the foot offset drops out): the
+    # quadratic forms give the sum over the 35 fastenings exactly.
+    model = build_model(TrackModel(longitudinal=lon))
+    r = np.zeros(model.n)
+    r[model.rail_dof_index[:, 0]] = 1.0
+    # abs: the rail's own axial terms (EA/h ~ 1.5e11 N/m per element) cancel
+    # in r^T K r only to round-off, ~1e-16 x 1e11 x 2000 entries ~ 0.02 N/m.
+    assert r @ (model.K @ r) == pytest.approx(35 * k_per_fastening, rel=1e-9, abs=1.0)
+    assert r @ (model.C @ r) == pytest.approx(35 * c_per_fastening, rel=1e-9, abs=1e-9)
+    # Uniform vertical rail translation with the sleepers still: the 12 pad
+    # springs of each fastening add up to the pad stiffness and damping.
+    r[:] = 0.0
+    r[model.rail_dof_index[:, 2]] = 1.0
+    assert r @ (model.K @ r) == pytest.approx(35 * 1.3e9, rel=1e-9, abs=1.0)
+    assert r @ (model.C @ r) == pytest.approx(35 * 4.5e4, rel=1e-9)
+
+
 def test_mass_matrix_does_not_couple_energy_families(track):
     # The kinetic-energy split per family is exact only if M has no blocks
     # between families (railcorr.fe.model); check it on the assembled model.
