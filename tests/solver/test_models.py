@@ -165,6 +165,17 @@ def test_rig_layout():
     assert np.diff(rig.rail_node_x_m).max() <= 0.005 + 1e-12
 
 
+@pytest.mark.parametrize("ctype, count, values", [(3, 8, (25e6, 37e6, 120e6)), (1, 2, (3e2, 5e3, 2e4))])
+def test_rig_constraint_values_per_fastening(ctype, count, values):
+    # Uniform rail translation in x, y or z with the I-beam still stretches
+    # every constraint spring equally: exact sums (types 1 and 3).
+    rig = build_model(RigModel(constraint=ctype))
+    for dof, k in zip((0, 1, 2), values):
+        r = np.zeros(rig.n)
+        r[rig.rail_dof_index[:, dof]] = 1.0
+        assert r @ (rig.K @ r) == pytest.approx(count * k, rel=1e-9, abs=1e-2)
+
+
 def test_free_rig_rail_longitudinal_modes_follow_the_bar_formula():
     res = modal_analysis(build_model(RigModel(constraint=1)), 10000.0)
     assert res.count_check["ok"]
