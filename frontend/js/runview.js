@@ -3,6 +3,21 @@
 import { api } from "./api.js";
 import { h, fmtDuration, runElapsed, FINAL_STATES } from "./util.js";
 
+/**
+ * Whether a run state received (answer or event) is older than the one shown.
+ * The service numbers every change of a run ("revision"); two streams, or an
+ * answer and a stream, can deliver changes out of order.
+ */
+export function isStale(next, current) {
+  if (!current) return false;
+  if (Number.isFinite(next.revision) && Number.isFinite(current.revision)) return next.revision < current.revision;
+  const rank = (r) => [r.attempts ?? 1, FINAL_STATES.has(r.status) ? 2 : r.status === "running" ? 1 : 0, r.progress ?? 0];
+  const a = rank(next);
+  const b = rank(current);
+  for (let i = 0; i < 3; i++) if (a[i] !== b[i]) return a[i] < b[i];
+  return false;
+}
+
 export function statusBadge(run) {
   return h(`span.badge.status-${run.status}`, { dataset: { status: run.status } }, run.status);
 }

@@ -118,4 +118,18 @@ export async function render(view, ctx) {
   filters.addEventListener("reset", () => setTimeout(() => load(), 0));
   updateCompare();
   await load();
+  // Sweeps: each is a grid of runs with its own design chart.
+  const sweeps = await api("/sweeps").catch(() => []);
+  if (sweeps.length) {
+    const grid = (sw) => Object.entries(sw.spec?.grid || {}).map(([k, v]) => `${k} = ${v.join(", ")}`).join("; ");
+    view.append(h("section.card.sweeps", { "aria-label": "Sweeps" }, h("h2", {}, "Sweeps"), h("div.table-scroll", {}, h("table.data", {},
+      h("thead", {}, h("tr", {}, ...["Sweep", "Base study", "Grid", "State", "Points done", "Created"].map((t) => h("th", { scope: "col" }, t)))),
+      h("tbody", {}, ...sweeps.map((sw) => h("tr", {},
+        h("td", {}, h("a", { href: `#/sweeps/${sw.id}` }, shortId(sw.id))),
+        h("td", {}, KIND_LABELS[sw.spec?.base?.kind] || sw.spec?.base?.kind || ""),
+        h("td.small", {}, grid(sw)),
+        h("td", {}, h(`span.badge.status-${sw.status}`, {}, sw.status)),
+        h("td.num", {}, sw.done_count !== undefined ? `${sw.done_count} / ${sw.point_count}` : `${(sw.points || []).length}`),
+        h("td", {}, fmtTime(sw.created_at)))))))));
+  }
 }

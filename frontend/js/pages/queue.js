@@ -2,7 +2,7 @@
 // live by the team's event stream (GET /api/events).
 import { api, subscribe } from "../api.js";
 import { h, fmtTime, KIND_LABELS, shortId, FINAL_STATES } from "../util.js";
-import { statusBadge, progressBar, elapsedText, runActions } from "../runview.js";
+import { statusBadge, progressBar, elapsedText, runActions, isStale } from "../runview.js";
 
 export async function render(view) {
   const tbody = h("tbody");
@@ -20,7 +20,7 @@ export async function render(view) {
   const rows = new Map();
   const rowFor = (run) => {
     const tr = h("tr", { dataset: { runId: run.id, status: run.status } },
-      h("td", {}, h("a", { href: `#/runs/${run.id}` }, shortId(run.id)), run.tags?.length ? h("span.tags", {}, run.tags.map((t) => h("span.tag", {}, t))) : null, run.cached ? h("span.tag.cached", {}, "from archive") : null),
+      h("td", {}, h("a", { href: `#/runs/${run.id}` }, shortId(run.id)), run.tags?.length ? h("span.tags", {}, run.tags.map((t) => h("span.tag", {}, t))) : null, run.cached ? h("span.tag.cached", {}, "from archive") : null, run.sweep_id ? h("a.tag", { href: `#/sweeps/${run.sweep_id}` }, "sweep") : null),
       h("td", {}, KIND_LABELS[run.kind] || run.kind),
       h("td", {}, statusBadge(run), run.error ? h("div.error.small", { title: run.error }, run.error.slice(0, 120)) : null),
       h("td", {}, progressBar(run)),
@@ -38,6 +38,7 @@ export async function render(view) {
     return statusFilter.value !== "active" || !FINAL_STATES.has(run.status);
   }
   function upsert(run) {
+    if (isStale(run, runs.get(run.id))) return;
     runs.set(run.id, run);
     const old = rows.get(run.id);
     if (!visible(run)) {

@@ -2,7 +2,7 @@
 // views chosen by the kind of each result item, with every export format.
 import { api, subscribe, tokenUrl } from "../api.js";
 import { h, fmtTime, fmtDuration, KIND_LABELS, shortId, FINAL_STATES } from "../util.js";
-import { statusBadge, progressBar, elapsedText, runActions, annotationEditor } from "../runview.js";
+import { statusBadge, progressBar, elapsedText, runActions, annotationEditor, isStale } from "../runview.js";
 import { renderItem, plotDiv, draw, color, signalGroups } from "../plots.js";
 import { withUnit, nameUnit } from "../util.js";
 
@@ -39,18 +39,9 @@ export async function render(view, ctx) {
   let shownResultsFor = null;
   let timer = null;
 
-  // Two streams deliver the same changes, one possibly behind the other: an
-  // event older than what is shown (same attempt, less far along) is dropped.
-  const rank = (r) => [r.attempts ?? 1, FINAL_STATES.has(r.status) ? 2 : r.status === "running" ? 1 : 0, r.progress ?? 0];
-  function isStale(next) {
-    const a = rank(next);
-    const b = rank(run);
-    for (let i = 0; i < 3; i++) if (a[i] !== b[i]) return a[i] < b[i];
-    return false;
-  }
   let generation = 0;
   function update(next, force = false) {
-    if (!force && next !== run && isStale(next)) return;
+    if (!force && next !== run && isStale(next, run)) return;
     run = next;
     head.replaceChildren(
       h("div", {}, h("h1", {}, `${KIND_LABELS[run.kind] || run.kind} `, h("span.muted", {}, shortId(run.id))), h("div.muted.small", {}, run.id)),
