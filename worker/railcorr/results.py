@@ -34,8 +34,9 @@ Type-specific layout:
     ``positions_m`` (np,), ``shapes`` (nm, np, 3) mass-normalised railhead
     displacements in x, y, z; ``meta["families"]`` = one label per mode.
 ``signals``
-    ``x_m`` (n,) wheel position along the rail and 1D columns of equal length
-    (e.g. ``normal_force_n``, ``longitudinal_force_n`` and band-passed ones).
+    An abscissa named by ``meta["axis"]`` — ``x_m`` (wheel position along the
+    rail) or ``time_s`` — and 1D columns of equal length (e.g.
+    ``normal_force_n``, ``longitudinal_force_n`` and band-passed ones).
 ``spectrum``
     ``wavelength_m`` (n,) and PSD columns (unit in the name), plus
     ``meta["peaks"]``.
