@@ -43,17 +43,27 @@ ERRORS = {
 INVALID = {422: {"model": schemas.ValidationErrorBody, "description": "Invalid input; each entry names the field and the allowed range."}}
 
 
-def _default_enqueue(run_id: str, attempt: int) -> None:
-    from railcorr_worker.app import enqueue
-
-    enqueue(run_id, attempt)
-
-
 def create_app(settings: Settings | None = None, enqueue: Callable[[str, int], None] | None = None) -> FastAPI:
     """The API for ``settings``; ``enqueue(run_id, attempt)`` sends a run to the workers."""
     settings = settings or get_settings()
     url = settings.effective_database_url
-    enqueue = enqueue or _default_enqueue
+    celery_apps: list[Any] = []
+
+    def celery_app():
+        # Built from *these* settings (not the environment's), on first use;
+        # sending a message never imports the solver.
+        if not celery_apps:
+            from railcorr_worker.app import make_app
+
+            celery_apps.append(make_app(settings))
+        return celery_apps[0]
+
+    def default_enqueue(run_id: str, attempt: int) -> None:
+        from railcorr_worker.app import RUN_TASK
+
+        celery_app().send_task(RUN_TASK, args=[run_id, attempt], queue=settings.queue_name)
+
+    enqueue = enqueue or default_enqueue
     factory = db.session_factory(url)
     halt = threading.Event()
 
@@ -175,9 +185,7 @@ def create_app(settings: Settings | None = None, enqueue: Callable[[str, int], N
         except Exception as exc:
             database = f"error: {exc}"
         try:
-            from railcorr_worker.app import app as celery_app
-
-            with celery_app.connection_for_write() as conn:
+            with celery_app().connection_for_write() as conn:
                 conn.ensure_connection(max_retries=1, timeout=2)
         except Exception as exc:
             broker = f"error: {exc}"

@@ -49,9 +49,28 @@ def make_app(settings: Settings | None = None) -> Celery:
     return app
 
 
-app = make_app()
+_APP: Celery | None = None
+
+
+def get_app() -> Celery:
+    """The process-wide app from the environment's settings, built on first use.
+
+    Lazy, so that importing this module has no side effect (the filesystem
+    transport creates its folders when the app is built).
+    """
+    global _APP
+    if _APP is None:
+        _APP = make_app()
+    return _APP
+
+
+def __getattr__(name: str):
+    # ``celery -A railcorr_worker.app`` looks up ``app`` here.
+    if name == "app":
+        return get_app()
+    raise AttributeError(name)
 
 
 def enqueue(run_id: str, attempt: int) -> None:
     """Send the message that makes a worker run attempt ``attempt`` of run ``run_id``."""
-    app.send_task(RUN_TASK, args=[run_id, attempt], queue=get_settings().queue_name)
+    get_app().send_task(RUN_TASK, args=[run_id, attempt], queue=get_settings().queue_name)

@@ -28,7 +28,9 @@ from railcorr_api.models import Run, utcnow
 from railcorr_api.service import finish_run, reap_lost_runs
 from railcorr_api.settings import get_settings
 
-from .app import RUN_TASK, app, enqueue
+from .app import RUN_TASK, enqueue, get_app
+
+app = get_app()
 
 log = logging.getLogger("railcorr.worker")
 
