@@ -89,24 +89,35 @@ def dominant_peaks(wavelength_m: np.ndarray, psd: np.ndarray, speed_m_per_s: flo
 
 
 def match_modes(peaks: Sequence[dict[str, Any]], mode_frequency_hz: np.ndarray, families: Sequence[str],
-                family: str = "longitudinal") -> list[dict[str, Any]]:
-    """Nearest mode of ``family`` for each peak: ``{peak_frequency_hz, mode_frequency_hz, family, difference_percent}``."""
+                family: str = "longitudinal", tolerance_hz: float | None = None) -> list[dict[str, Any]]:
+    """Nearest mode of ``family`` for each peak.
+
+    Rows ``{peak_frequency_hz, mode_frequency_hz, family, difference_percent}``
+    and, with ``tolerance_hz`` (e.g. the spectral resolution v / L of the
+    record), ``within_resolution``: whether the two can be told apart at all.
+    """
     freqs = np.asarray(mode_frequency_hz, dtype=float)
     chosen = np.array([fam == family for fam in families], dtype=bool)
     out = []
     for peak in peaks:
         f = float(peak["frequency_hz"])
         if not chosen.any():
-            out.append({"peak_frequency_hz": f, "mode_frequency_hz": None, "family": None, "difference_percent": None})
+            row = {"peak_frequency_hz": f, "mode_frequency_hz": None, "family": None, "difference_percent": None}
+            if tolerance_hz is not None:
+                row["within_resolution"] = False
+            out.append(row)
             continue
         cand = freqs[chosen]
         j = int(np.argmin(np.abs(cand - f)))
-        out.append({
+        row = {
             "peak_frequency_hz": f,
             "mode_frequency_hz": float(cand[j]),
             "family": family,
             "difference_percent": 100.0 * (f - cand[j]) / cand[j],
-        })
+        }
+        if tolerance_hz is not None:
+            row["within_resolution"] = bool(abs(f - cand[j]) <= tolerance_hz)
+        out.append(row)
     return out
 
 

@@ -127,12 +127,15 @@ def simulate_track(study, model_spec, progress: Progress, should_stop: ShouldSto
     peaks_l = dominant_peaks(lam, psd_l, speed)
     peaks_n = dominant_peaks(lam, psd_n, speed)
     peaks_w = dominant_peaks(lam_w, psd_w, speed)
-    matches = match_modes(peaks_l, modal.frequency_hz, modal.families)
+    # One Hann segment over the window: bins of v / L in frequency.
+    resolution_hz = speed / (xs[-1] - xs[0])
+    matches = match_modes(peaks_l, modal.frequency_hz, modal.families, tolerance_hz=resolution_hz)
     blocks = {
         "longitudinal_force": {"mean_n": float(np.mean(longitudinal)), "fluctuation_rms_n": rms["longitudinal"],
                                "peaks": peaks_l},
         "normal_force": {"mean_n": float(np.mean(normal)), "fluctuation_rms_n": rms["normal"], "peaks": peaks_n},
         "wear": {"mean_m": float(np.mean(wear)), "fluctuation_rms_m": rms["wear"], "peaks": peaks_w},
+        "spectral_resolution_hz": resolution_hz,
     }
     signals = {
         "x_m": xs,
@@ -201,6 +204,7 @@ def run(study, progress: Progress, should_stop: ShouldStop) -> StudyResult:
                              "description": "Wear depth (ny, nx) across the running band (y_m) along the rail."}))
     track = parts["track"]
     summary = dict(parts["blocks"])
+    summary["analysis_window_m"] = [SETTLE_M, study.run_length_m - END_MARGIN_M]
     summary["mode_matches"] = parts["matches"]
     summary["modes_kept"] = track.info.get("modes_kept")
     summary["steps"] = parts["transient"].steps
