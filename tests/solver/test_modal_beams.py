@@ -187,3 +187,36 @@ def test_lateral_plane_timoshenko_and_free_free_torsion():
     n = np.arange(1, 5)
     np.testing.assert_allclose(f[:4], n * c_t / (2 * L), rtol=1.5e-3)
     assert np.all(f[:4] >= n * c_t / (2 * L))
+
+
+def test_torsion_with_restrained_warping_simply_supported():
+    # Vlasov torsion, twist held at both ends, warping free there (theta'' = 0):
+    # theta = sin(k x), k = n pi / L, and
+    # omega^2 = (G J k^2 + E Gamma k^4) / (rho I_p + rho Gamma k^2)
+    # (Gere 1954; Timoshenko & Gere, Theory of Elastic Stability, ch. 5).
+    from railcorr.fe.assembly import Structure
+
+    L, ne = 2.0, 40
+    sec = rectangle_section(0.1, 0.1)
+    sec.warping_constant_m6 = 1.17e-8  # the 54E1 value, so warping dominates at short wavelengths
+    sec.torsion_constant_m4 = 1.87e-6
+    x = np.linspace(0.0, L, ne + 1)
+    s = Structure()
+    xyz = np.column_stack([x, 0 * x, 0 * x])
+    nodes = s.add_nodes(xyz)
+    rates = s.add_nodes(xyz)
+    s.add_beams(nodes[:-1], nodes[1:], sec, STEEL, warping_a=rates[:-1], warping_b=rates[1:])
+    keep_only(s, nodes, [3])
+    s.fix(rates, [1, 2, 3, 4, 5])
+    s.fix([nodes[0], nodes[-1]], [3])
+    f, *_ = frequencies(s, 30000.0)
+    n = np.arange(1, 6)
+    k = n * np.pi / L
+    ip = sec.second_moment_y_m4 + sec.second_moment_z_m4
+    gj, eg = G * sec.torsion_constant_m4, E * sec.warping_constant_m6
+    ref = np.sqrt((gj * k**2 + eg * k**4) / (RHO * ip + RHO * sec.warping_constant_m6 * k**2)) / (2 * np.pi)
+    # Cubic Hermite twist: h^4 convergence, 8 elements per half-wave at n = 5
+    # gives ~1e-4; 1e-3. Warping must matter here: at n = 5 it raises the
+    # frequency by about 40 % over Saint-Venant.
+    np.testing.assert_allclose(f[:5], ref, rtol=1e-3)
+    assert ref[-1] > 1.3 * np.sqrt(gj / (RHO * ip)) * k[-1] / (2 * np.pi)

@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.sparse as sp
 
-from .elements import DOF_PER_NODE, rigid_body_mass, spring_matrices, timoshenko_beam_matrices
+from .elements import DOF_PER_NODE, rigid_body_mass, spring_matrices, timoshenko_beam_matrices, warping_torsion_matrices
 
 #: Penalty stiffness of a "rigid" point constraint, N/m: four orders of
 #: magnitude above the pad stiffnesses (1e8 N/m) and several times the axial
@@ -39,6 +39,8 @@ class BeamSection:
     ``torsion_constant_m4`` is Saint-Venant's J. Heights are measured from the
     section's centroid: ``top_m`` up to the top surface (railhead top, > 0),
     ``bottom_m`` down to the bottom surface (foot, > 0 as a distance).
+    ``warping_constant_m6`` (Gamma, m^6) is used only by beams given warping
+    nodes (:meth:`Structure.add_beams`); 0 means Saint-Venant torsion.
     """
 
     area_m2: float
@@ -50,6 +52,7 @@ class BeamSection:
     top_m: float
     bottom_m: float
     width_bottom_m: float
+    warping_constant_m6: float = 0.0
     source: str = ""
 
     def as_dict(self) -> dict:
@@ -76,6 +79,8 @@ class Structure:
     _springs: list = field(default_factory=list)
     _bodies: list = field(default_factory=list)
     _fixed: set = field(default_factory=set)
+    #: Free-form notes of the model builder (e.g. which nodes carry twist rates).
+    meta: dict = field(default_factory=dict)
 
     @property
     def node_count(self) -> int:
@@ -88,11 +93,19 @@ class Structure:
         self.node_xyz.extend(map(tuple, xyz))
         return np.arange(start, start + len(xyz))
 
-    def add_beams(self, node_a, node_b, section: BeamSection, material: Material, lumped=False) -> None:
-        """Timoshenko beams between node pairs (both arrays (ne,)); nodes must share y and z."""
+    def add_beams(self, node_a, node_b, section: BeamSection, material: Material, lumped=False, warping_a=None, warping_b=None) -> None:
+        """Timoshenko beams between node pairs (both arrays (ne,)); nodes must share y and z.
+
+        With ``warping_a`` / ``warping_b`` (companion nodes whose local dof 0
+        carries the twist rate theta_x' of node a / b, rad/m) the torsion is
+        Vlasov's with the section's warping constant
+        (:func:`railcorr.fe.elements.warping_torsion_matrices`) instead of the
+        linear Saint-Venant element.
+        """
         a = np.asarray(node_a, int)
         b = np.asarray(node_b, int)
-        self._beams.append((a, b, section, material, lumped))
+        warp = None if warping_a is None else (np.asarray(warping_a, int), np.asarray(warping_b, int))
+        self._beams.append((a, b, section, material, lumped, warp))
 
     def add_springs(self, node_a, offset_a_m, node_b, offset_b_m, direction, stiffness_n_per_m, damping_ns_per_m=0.0):
         """Discrete spring-dampers along global ``direction`` (0 x, 1 y, 2 z).
@@ -148,7 +161,7 @@ class Structure:
             mv.append(mmat.reshape(-1) if mmat is not None else np.zeros(r.size))
             cv.append(cmat.reshape(-1) if cmat is not None else np.zeros(r.size))
 
-        for a, b, s, mat, lumped in self._beams:
+        for a, b, s, mat, lumped, warp in self._beams:
             if np.any(np.abs(xyz[a, 1:] - xyz[b, 1:]) > 1e-12):
                 raise ValueError("beam elements must lie along the x axis")
             length = xyz[b, 0] - xyz[a, 0]
@@ -167,6 +180,24 @@ class Structure:
                 s.shear_area_z_m2,
                 lumped=lumped,
             )
+            if warp is not None:
+                # Replace the Saint-Venant torsion block by Vlasov torsion on
+                # (theta_x a, theta_x' a, theta_x b, theta_x' b).
+                tors = np.ix_(range(K.shape[0]), (3, 9), (3, 9))
+                K[tors] = 0.0
+                M[tors] = 0.0
+                Kw, Mw = warping_torsion_matrices(
+                    length,
+                    mat.shear_modulus_pa,
+                    s.torsion_constant_m4,
+                    mat.young_modulus_pa,
+                    s.warping_constant_m6,
+                    mat.density_kg_per_m3,
+                    s.second_moment_y_m4 + s.second_moment_z_m4,
+                    lumped=lumped,
+                )
+                wdofs = np.stack([a * 6 + 3, warp[0] * 6, b * 6 + 3, warp[1] * 6], axis=1)
+                scatter(wdofs, Kw, Mw, None)
             dofs = np.concatenate([a[:, None] * 6 + np.arange(6), b[:, None] * 6 + np.arange(6)], axis=1)
             scatter(dofs, K, M, None)
 

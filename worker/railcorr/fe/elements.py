@@ -253,3 +253,36 @@ def rigid_body_mass(mass_kg, inertia_kg_m2) -> np.ndarray:
         out[:, i, i] = m
         out[:, 3 + i, 3 + i] = J[:, i]
     return out
+
+
+def warping_torsion_matrices(length_m, shear_pa, torsion_constant_m4, young_pa, warping_constant_m6, density_kg_per_m3, polar_moment_m4, lumped=False):
+    """Torsion with restrained warping (Vlasov), shape (ne, 4, 4).
+
+    Dofs ``(theta_1, theta_1', theta_2, theta_2')``: the twist (rad) and its
+    rate along x (rad/m, which sets the warping of the section). Cubic Hermite
+    interpolation of the twist; the strain energy is
+    ``1/2 int (G J theta'^2 + E Gamma theta''^2) dx`` and the kinetic energy
+    ``1/2 int rho I_p theta_dot^2 dx`` (warping inertia ``rho Gamma theta_dot'^2``
+    is included too; it is small). The matrices are the classical Hermite
+    integrals (the same as a beam's bending stiffness, geometric stiffness
+    and consistent mass, e.g. Przemieniecki 1968). ``lumped=True`` puts half
+    the torsional inertia on each twist dof and none on the rates.
+    """
+    L = np.atleast_1d(np.asarray(length_m, float))
+    L, G, J, E, Gam, rho, Ip = np.broadcast_arrays(L, shear_pa, torsion_constant_m4, young_pa, warping_constant_m6, density_kg_per_m3, polar_moment_m4)
+    l1, l2 = L[:, None, None], (L**2)[:, None, None]
+    # int N'^T N' dx (the "geometric stiffness" pattern), times 30 L.
+    geo = np.array([[36, 3, -36, 3], [3, 4, -3, -1], [-36, -3, 36, -3], [3, -1, -3, 4]], float)
+    pow_geo = np.array([[0, 1, 0, 1], [1, 2, 1, 2], [0, 1, 0, 1], [1, 2, 1, 2]])
+    # int N''^T N'' dx (bending pattern) times L^3.
+    bend = np.array([[12, 6, -12, 6], [6, 4, -6, 2], [-12, -6, 12, -6], [6, 2, -6, 4]], float)
+    # int N^T N dx (consistent mass pattern) times 420 / L.
+    mass = np.array([[156, 22, 54, -13], [22, 4, 13, -3], [54, 13, 156, -22], [-13, -3, -22, 4]], float)
+    Lp = L[:, None, None] ** pow_geo[None]  # L^(number of rate dofs in the pair)
+    K = (G * J)[:, None, None] * geo * Lp / (30.0 * l1) + (E * Gam)[:, None, None] * bend * Lp / (l1 * l2)
+    if lumped:
+        M = np.zeros_like(K)
+        M[:, 0, 0] = M[:, 2, 2] = 0.5 * rho * Ip * L
+    else:
+        M = (rho * Ip)[:, None, None] * mass * Lp * l1 / 420.0 + (rho * Gam)[:, None, None] * geo * Lp / (30.0 * l1)
+    return K, M

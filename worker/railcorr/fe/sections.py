@@ -40,7 +40,9 @@ class SectionProperties:
     ``second_moment_y_m4``: about the horizontal centroidal axis (vertical
     bending); ``second_moment_z_m4``: about the vertical centroidal axis;
     ``shear_area_y_m2`` / ``shear_area_z_m2``: effective shear areas for
-    lateral / vertical shear (kappa * A); ``torsion_constant_m4``: J.
+    lateral / vertical shear (kappa * A); ``torsion_constant_m4``: J;
+    ``warping_constant_m6``: Gamma about the shear centre, whose height is
+    ``shear_centre_z_m``.
     """
 
     area_m2: float
@@ -52,6 +54,8 @@ class SectionProperties:
     torsion_constant_m4: float
     shear_area_y_m2: float
     shear_area_z_m2: float
+    warping_constant_m6: float
+    shear_centre_z_m: float
     z_min_m: float
     z_max_m: float
     width_at_bottom_m: float
@@ -93,8 +97,10 @@ def polygon_properties(points_yz_m, poisson_ratio: float = 0.3, mesh_fraction: f
         # of sectionproperties are J and A_s themselves.
         j = sec.get_ej()
         asx, asy = sec.get_eas()
+        gamma = sec.get_egamma()
+        sc_z = sec.get_sc()[1]
     else:
-        j = asx = asy = float("nan")
+        j = asx = asy = gamma = sc_z = float("nan")
     z_min = pts[:, 1].min()
     bottom = pts[np.isclose(pts[:, 1], z_min)]
     width = bottom[:, 0].max() - bottom[:, 0].min() if len(bottom) > 1 else 0.0
@@ -109,6 +115,8 @@ def polygon_properties(points_yz_m, poisson_ratio: float = 0.3, mesh_fraction: f
         torsion_constant_m4=j * mm**4,
         shear_area_y_m2=asx * mm**2,
         shear_area_z_m2=asy * mm**2,
+        warping_constant_m6=gamma * mm**6,
+        shear_centre_z_m=sc_z * mm,
         z_min_m=z_min * mm,
         z_max_m=pts[:, 1].max() * mm,
         width_at_bottom_m=width * mm,
@@ -139,6 +147,7 @@ def beam_section_from(props: SectionProperties, source: str, **override) -> Beam
         top_m=props.z_max_m - props.centroid_z_m,
         bottom_m=props.centroid_z_m - props.z_min_m,
         width_bottom_m=props.width_at_bottom_m,
+        warping_constant_m6=props.warping_constant_m6,
         source=source,
     )
     values.update(override)

@@ -15,11 +15,23 @@ RAIL_DOF_FAMILY = np.array([0, 2, 1, 3, 1, 2])
 OTHER_FAMILY = 4
 
 
-def add_rail(structure: Structure, x_m: np.ndarray, section: BeamSection, material: Material, z_m: float = 0.0) -> np.ndarray:
-    """Rail nodes at ``x_m`` on the neutral axis (y = 0, z = ``z_m``) joined by beams."""
+def add_rail(structure: Structure, x_m: np.ndarray, section: BeamSection, material: Material, z_m: float = 0.0, warping: bool = False) -> np.ndarray:
+    """Rail nodes at ``x_m`` on the neutral axis (y = 0, z = ``z_m``) joined by beams.
+
+    ``warping=True`` (and a section with a warping constant) gives each node a
+    companion node whose dof 0 is the twist rate theta_x' (rad/m), for Vlasov
+    torsion; the companions' other dofs are fixed and their ids are listed in
+    ``structure.meta["twist_rate_nodes"]`` (kinetic-energy family: torsion).
+    """
     xyz = np.column_stack([x_m, np.zeros_like(x_m), np.full_like(x_m, z_m)])
     nodes = structure.add_nodes(xyz)
-    structure.add_beams(nodes[:-1], nodes[1:], section, material)
+    if warping and section.warping_constant_m6 > 0:
+        rates = structure.add_nodes(xyz)
+        structure.fix(rates, [1, 2, 3, 4, 5])
+        structure.meta.setdefault("twist_rate_nodes", []).extend(int(n) for n in rates)
+        structure.add_beams(nodes[:-1], nodes[1:], section, material, warping_a=rates[:-1], warping_b=rates[1:])
+    else:
+        structure.add_beams(nodes[:-1], nodes[1:], section, material)
     return nodes
 
 
@@ -41,6 +53,8 @@ def finish_model(
     family_all = np.full(ndof, OTHER_FAMILY)
     rail_global = rail_nodes[:, None] * DOF_PER_NODE + np.arange(DOF_PER_NODE)
     family_all[rail_global] = RAIL_DOF_FAMILY[None, :]
+    rates = np.asarray(structure.meta.get("twist_rate_nodes", []), int)
+    family_all[rates * DOF_PER_NODE] = 3  # twist rate: torsion
     index = -np.ones(ndof, int)
     index[free] = np.arange(free.size)
     info = dict(info)
@@ -54,6 +68,7 @@ def finish_model(
         positions_m=[float(p) for p in positions_m],
         origin_x_m=float(origin_x_m),
         fine_zone_m=[float(fine_zone_m[0]), float(fine_zone_m[1])],
+        rail_torsion="Vlasov (warping restrained)" if rates.size else "Saint-Venant",
     )
     return FEModel(
         name=name,
