@@ -40,6 +40,9 @@ SMALL_MODAL = {"kind": "modal", "model": {"preset": "paper-rig", "constraint": 3
 #: A small simulated hammer test (one impact, 0.1 s records at 8 kHz).
 SMALL_HAMMER = {"kind": "hammer", "model": {"preset": "paper-rig", "constraint": 3, "element_length_m": 0.02},
                 "direction": "z", "fmax_hz": 2000, "impact_count": 1, "sample_rate_hz": 8000, "record_duration_s": 0.1}
+#: A short wheel run over a small track (8 spans, 0.3 m rolled).
+SMALL_VEHICLE_TRACK = {"kind": "vehicle_track", "model": {"preset": "paper-track", "span_count": 8,
+                       "longitudinal": "degraded"}, "run_length_m": 0.3, "mode_fmax_hz": 2000.0}
 #: The same with an odd fmax_hz: the test runner (service_runners.py) waits RAILCORR_TEST_WAIT_S first.
 SLOW_MODAL = {**SMALL_MODAL, "fmax_hz": 2001}
 

@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from service_harness import SLOW_MODAL, SMALL_HAMMER, SMALL_MODAL, wait_for
+from service_harness import SLOW_MODAL, SMALL_HAMMER, SMALL_MODAL, SMALL_VEHICLE_TRACK, wait_for
 
 
 def submit(svc, spec, **extra) -> dict:
@@ -128,6 +128,29 @@ def test_hammer_frf_exports_as_uff58(service):
     for i, s in enumerate(sets):
         np.testing.assert_allclose(s["x"], freq, rtol=1e-10)
         np.testing.assert_allclose(s["data"], rec[i], rtol=1e-9, atol=1e-9 * np.abs(rec[i]).max())
+
+
+def test_vehicle_track_signals_and_spectrum_as_csv(service):
+    accepted = submit(service, SMALL_VEHICLE_TRACK, fresh=True)
+    run = service.wait_status(accepted["id"], ("succeeded", "failed"))
+    assert run["status"] == "succeeded", run["error"]
+    with service.client() as c:
+        listing = c.get(f"/api/runs/{run['id']}/results").json()
+        by_type = {}
+        for item in listing:
+            by_type.setdefault(item["type"], []).append(item)
+        assert {"signals", "spectrum", "table"} <= set(by_type), listing
+        for item in by_type["signals"] + by_type["spectrum"]:
+            as_json = c.get(f"/api/runs/{run['id']}/results/{item['name']}").json()
+            axis = as_json["meta"]["axis"]
+            text = c.get(f"/api/runs/{run['id']}/results/{item['name']}", params={"format": "csv"}).text
+            header = text.splitlines()[0].split(",")
+            table = np.genfromtxt(io.StringIO(text), delimiter=",", skip_header=1, ndmin=2)
+            # Every 1D column aligned with the axis is in the CSV, equal to the JSON numbers.
+            for name, values in as_json["arrays"].items():
+                values = np.asarray(values, dtype=float)
+                if values.ndim == 1 and values.size == len(as_json["arrays"][axis]):
+                    np.testing.assert_array_equal(table[:, header.index(name)], values)
 
 
 def test_cache_hit_and_fresh(service):
