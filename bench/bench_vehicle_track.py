@@ -41,7 +41,10 @@ def progress(fraction, phase):
 t0 = time.perf_counter()
 result = run_study(study, progress=progress)
 t1 = time.perf_counter()
-timeline = {p[0]: round((phases[i + 1][1] if i + 1 < len(phases) else t1) - p[1], 3) for i, p in enumerate(phases)}
+timeline = {}
+for i, p in enumerate(phases):  # a comparison repeats the phases once per constraint: sum them
+    end = phases[i + 1][1] if i + 1 < len(phases) else t1
+    timeline[p[0]] = round(timeline.get(p[0], 0.0) + end - p[1], 3)
 runs = len(getattr(study, "constraints", [None]))
 metres = study.run_length_m * runs
 stepping = timeline.get("time stepping", None)
