@@ -56,6 +56,15 @@ def test_rigid_rail_gives_constant_forces_and_uniform_wear(contact, vehicle):
     # ~0.45 mm) at V dt = 78 um; its wavelengths are below 1 mm, far outside
     # the 20-80 mm band. Bound: 0.5 %.
     assert centre.std() / centre.mean() < 5e-3
+    # ... and nothing of it reaches the corrugation band: the band-passed
+    # differential wear is below 1e-4 of the wear (the ripple lies at
+    # sub-millimetre wavelengths, where the 20-80 mm band-pass rejects it).
+    from railcorr.post.corrugation import bandpass
+    from railcorr.post.wear import differential_wear_m
+
+    dx = r.wear_grid.dx_m
+    diff_bp = bandpass(differential_wear_m(centre, dx), dx)
+    assert np.sqrt(np.mean(diff_bp**2)) < 1e-4 * centre.mean()
     # Steady rolling: the work per rail point equals the frictional power of the
     # strip integrated over the time it takes to cross it; summed across the
     # running band it is P / V per metre of rail (J/m); with 32 cells along x the
