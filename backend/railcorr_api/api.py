@@ -372,6 +372,12 @@ def create_app(settings: Settings | None = None, enqueue: Callable[[str, int], N
     def get_sweep(sweep_id: str, user: User = Depends(current_user), session: Session = session_dep):
         return service.sweep_to_dict(session, service.get_sweep(session, user.team_id, sweep_id))
 
+    @app.post("/api/sweeps/{sweep_id}/cancel", response_model=schemas.SweepOut, tags=["sweeps"], responses=ERRORS,
+              summary="Cancel every unfinished point of a sweep")
+    def cancel_sweep(sweep_id: str, user: User = Depends(current_user), session: Session = session_dep):
+        sweep = service.cancel_sweep(session, user.team_id, sweep_id)
+        return service.sweep_to_dict(session, sweep)
+
     # ---------------------------------------------------------------- events
     poll_s = 0.5
 

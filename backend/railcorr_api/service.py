@@ -421,6 +421,18 @@ def get_sweep(session: Session, team_id: int, sweep_id: str) -> Sweep:
     return sweep
 
 
+def cancel_sweep(session: Session, team_id: int, sweep_id: str) -> Sweep:
+    """Cancel every unfinished point of a sweep (finished points keep their results)."""
+    sweep = get_sweep(session, team_id, sweep_id)
+    run_ids = session.scalars(
+        select(Run.id).join(SweepPoint, SweepPoint.run_id == Run.id)
+        .where(SweepPoint.sweep_id == sweep.id, Run.status.in_(("queued", "running")))
+    ).all()
+    for run_id in run_ids:
+        cancel_run(session, team_id, run_id)
+    return sweep
+
+
 def sweep_status(statuses: list[str]) -> str:
     """Status of a sweep from its points: running while any is unfinished, else succeeded/failed/cancelled."""
     if not statuses:

@@ -250,3 +250,28 @@ def test_api_process_never_imports_the_solver():
                          env={**os.environ, "PYTHONWARNINGS": "ignore"})
     assert out.returncode == 0, out.stderr[-2000:]
     assert out.stdout.strip() == "", out.stdout
+
+
+def test_sweep_cancel_and_queued_cancel_without_a_worker(tmp_path):
+    """In process, no worker: queued runs are cancelled at once; a sweep cancels all its open points."""
+    from fastapi.testclient import TestClient
+
+    from railcorr_api.api import create_app
+    from railcorr_api.security import create_token
+
+    sent: list[tuple[str, int]] = []
+    settings = Settings(data_dir=tmp_path, reaper_in_api=False)
+    with TestClient(create_app(settings, enqueue=lambda run_id, attempt: sent.append((run_id, attempt)))) as c:
+        with db.session_scope(settings.effective_database_url) as s:
+            h = {"Authorization": "Bearer " + create_token(s, "t")}
+        spec = {"kind": "sweep", "base": SMALL_MODAL, "grid": {"model.constraint": [1, 2, 3]}}
+        sweep = c.post("/api/sweeps", json={"spec": spec}, headers=h).json()
+        assert sorted(r for r, _ in sent) == sorted(sweep["run_ids"])
+        state = c.post(f"/api/sweeps/{sweep['id']}/cancel", headers=h).json()
+        assert state["status"] == "cancelled" and {p["status"] for p in state["points"]} == {"cancelled"}
+        # Cancelling again changes nothing; retrying a point queues it as attempt 2.
+        assert c.post(f"/api/runs/{sweep['run_ids'][0]}/cancel", headers=h).json()["status"] == "cancelled"
+        assert c.post(f"/api/runs/{sweep['run_ids'][0]}/retry", headers=h).json()["attempts"] == 2
+        assert sent[-1] == (sweep["run_ids"][0], 2)
+        assert c.post(f"/api/runs/{sweep['run_ids'][0]}/retry", headers=h).status_code == 409
+    db.dispose(settings.effective_database_url)
