@@ -42,13 +42,13 @@ def test_rigid_rail_gives_constant_forces_and_uniform_wear(contact, vehicle):
     # is the same at every rail point away from the ends of the run.
     load = vehicle.static_wheel_load_n
     b = contact.hertz.semi_axes_m(load)[1]
-    grid = WearGrid(0.0, 0.5e-3, 401, np.linspace(-b, b, 41))
-    r = simulate(rigid_track(0.0, 1.0), vehicle, contact, SPEED, 0.0, 0.2, 2e-6, wear_grid=grid)
+    grid = WearGrid(0.0, 0.5e-3, 1001, np.linspace(-b, b, 41))
+    r = simulate(rigid_track(0.0, 1.0), vehicle, contact, SPEED, 0.0, 0.5, 2e-6, wear_grid=grid)
     assert np.allclose(r["normal_force_n"], load, rtol=1e-12)
     assert np.allclose(r["longitudinal_force_n"], 0.15 * load, rtol=1e-9)
     w = r.frictional_work_j_per_m2
     x = r.wear_grid.x_m
-    inner = (x > 0.02) & (x < 0.18)  # a patch length (~15 mm) away from start and stop
+    inner = (x > 0.02) & (x < 0.48)  # a patch length (~15 mm) away from start and stop
     centre = w[len(r.wear_grid.y_m) // 2, inner]
     assert centre.mean() > 0
     # Linear interpolation of the power density between cell centres leaves a
@@ -57,8 +57,10 @@ def test_rigid_rail_gives_constant_forces_and_uniform_wear(contact, vehicle):
     # the 20-80 mm band. Bound: 0.5 %.
     assert centre.std() / centre.mean() < 5e-3
     # ... and nothing of it reaches the corrugation band: the band-passed
-    # differential wear is below 1e-4 of the wear (the ripple lies at
-    # sub-millimetre wavelengths, where the 20-80 mm band-pass rejects it).
+    # differential wear is below 1e-4 of the wear (measured 6e-5, most of it
+    # the filters' edge transients on this 0.46 m record; the ripple itself
+    # lies at sub-millimetre wavelengths). On the real track the band-passed
+    # differential wear is ~6e-3 of the wear, 100 times more.
     from railcorr.post.corrugation import bandpass
     from railcorr.post.wear import differential_wear_m
 
