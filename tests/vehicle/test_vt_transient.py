@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 sys.path.insert(0, str(Path(__file__).parent))
-from _beam_track import BeamTrack  # noqa: E402
+from _vt_beam_track import BeamTrack  # noqa: E402
 
 from railcorr.contact import wheel_rail_hertz  # noqa: E402
 from railcorr.models.vehicle import vehicle_parameters  # noqa: E402
