@@ -110,7 +110,7 @@ def build_rig(spec: RigModel) -> FEModel:
     xb = graded_nodes(0.0, length, supports, [(0.0, length, BEAM_ELEMENT_LENGTH_M)])
 
     s = Structure()
-    rail = add_rail(s, x, rail_sec, material)
+    rail = add_rail(s, x, rail_sec, material, warping=True)
     foot = -rail_sec.bottom_m
     half_depth = 0.5 * IPE200["depth_m"]
     beam = add_rail(s, xb, beam_sec, material, z_m=foot - half_depth)

@@ -100,7 +100,7 @@ def build_track(spec: TrackModel) -> FEModel:
     material = Material(spec.young_modulus_pa, spec.poisson_ratio, spec.density_kg_per_m3)
     section = rail_54e1_section(spec.poisson_ratio)
     s = Structure()
-    rail = add_rail(s, x, section, material)
+    rail = add_rail(s, x, section, material, warping=True)
     foot = -section.bottom_m
 
     def rail_node_at(xq):
