@@ -127,6 +127,11 @@ def simulate_track(study, model_spec, progress: Progress, should_stop: ShouldSto
     peaks_l = dominant_peaks(lam, psd_l, speed)
     peaks_n = dominant_peaks(lam, psd_n, speed)
     peaks_w = dominant_peaks(lam_w, psd_w, speed)
+    # The sleepers excite the wheel parametrically at V / spacing and its
+    # harmonics; the order tells whether a peak sits on one (an integer).
+    sleeper_hz = speed / model_spec.sleeper_spacing_m
+    for peak in (*peaks_l, *peaks_n, *peaks_w):
+        peak["sleeper_passing_order"] = peak["frequency_hz"] / sleeper_hz
     # One Hann segment over the window: bins of v / L in frequency.
     resolution_hz = speed / (xs[-1] - xs[0])
     matches = match_modes(peaks_l, modal.frequency_hz, modal.families, tolerance_hz=resolution_hz)
@@ -136,6 +141,7 @@ def simulate_track(study, model_spec, progress: Progress, should_stop: ShouldSto
         "normal_force": {"mean_n": float(np.mean(normal)), "fluctuation_rms_n": rms["normal"], "peaks": peaks_n},
         "wear": {"mean_m": float(np.mean(wear)), "fluctuation_rms_m": rms["wear"], "peaks": peaks_w},
         "spectral_resolution_hz": resolution_hz,
+        "sleeper_passing_hz": sleeper_hz,
     }
     signals = {
         "x_m": xs,
