@@ -72,6 +72,11 @@ def test_i_section_against_textbook_formulas():
     # ratios are of order 10 %.
     j_thin = (2 * b * tf**3 + (h - 2 * tf) * tw**3) / 3
     assert p.torsion_constant_m4 == pytest.approx(j_thin, rel=0.15)
+    # Warping constant of a doubly symmetric I about its shear centre (the
+    # centroid): Gamma = I_z (h - t_f)^2 / 4 for thin walls (Timoshenko & Gere,
+    # Theory of Elastic Stability, sec. 5.10); web and junctions add ~1 %.
+    assert p.warping_constant_m6 == pytest.approx(iz * (h - tf) ** 2 / 4, rel=0.03)
+    assert p.shear_centre_z_m == pytest.approx(h / 2, abs=1e-6)
     # Catalogue IPE 200 (EN 10365, with 12 mm root radii): A 28.5 cm^2,
     # I_y 1943 cm^4. Our polygon omits the radii, so it is a few % below.
     assert 0.9 * 28.5e-4 < p.area_m2 < 28.5e-4
