@@ -120,8 +120,10 @@ def convergence() -> None:
     full = _reduce(model, modal, x0 - 0.05, x0 + 0.55, fmax_all, a0)
     no_residual = _reduce(model, modal, x0 - 0.05, x0 + 0.55, fmax_all, a0)
     no_residual.static_z = None
+    no_residual.static_x = None
     point = _reduce(model, modal, x0 - 0.05, x0 + 0.55, fmax_all, None)
     point.static_z = None
+    point.static_x = None
     tracks = {"default": full, "no residual": no_residual, "point, no residual": point}
     v = study.speed_m_per_s
 

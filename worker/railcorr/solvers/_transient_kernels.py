@@ -22,6 +22,7 @@ State vector ``state`` (float64, len N_STATE), SI units:
 15    work done on the vehicle by whatever holds its speed (the rest of the
       train and its running resistance) when ``hold_speed``, J
 16    normal force of the previous step (Newton start), N
+17    longitudinal creep force of the previous step (residual rate term), N
 ====  =====================================================================
 
 Output columns per step (``out[n, :]``): see ``OUT_COLUMNS`` in transient.py.
@@ -36,7 +37,7 @@ import numpy as np
 
 from ..contact.fastsim import fastsim_kernel
 
-N_STATE = 17
+N_STATE = 18
 N_OUT = 21
 
 
@@ -53,7 +54,7 @@ def _interp_row(table, i, t, vec):
 @numba.njit(cache=True)
 def step_kernel(
     n_steps, dt,
-    omega2, cmodal, diag_damping, x_grid0, h_grid, sz, sx, rz,
+    omega2, cmodal, diag_damping, x_grid0, h_grid, sz, sx, rz, rx,
     m_w, m_s, m_long, j_w, radius, k_p, c_p, gravity, torque,
     c_h, a1, b1, mu, g_mod, c11, c22, c23, px, py, pz, sxs, sys, cx, cy, carea, release, dens,
     q, qd, state,
@@ -72,7 +73,11 @@ def step_kernel(
     vertical residual flexibility of the truncated modes at the grid points
     (m/N): a quasi-static spring in series with Hertz, so the normal force
     solves ``N = C_H (d0 - r N)^1.5`` (Newton) with ``d0`` the modal rail
-    displacement minus the wheel's.
+    displacement minus the wheel's. ``rx`` (ng,) is the longitudinal one: the
+    railhead surface then moves by ``-rx Fx`` besides its modal part, so the
+    creepage depends on the creep force's rate of change and
+    ``Fx = FASTSIM(xi0 + (rx (Fx - Fx_prev) / dt + V rx' Fx) / V)`` is solved
+    each step by a bracketed secant (Illinois) iteration.
     """
     m = q.shape[0]
     ng = sz.shape[0]
@@ -150,7 +155,13 @@ def step_kernel(
         state[16] = normal
         w_r = w_r - r_res * normal  # rail top including the quasi-static part
         # --- creepage: wheel contact point (X' - omega R) minus railhead surface (u_r')
-        xi = (vx - om * radius - u_rd) / vx
+        xi0 = (vx - om * radius - u_rd) / vx
+        rx_res = (1.0 - t) * rx[i] + t * rx[i + 1]
+        rx_slope = (rx[i + 1] - rx[i]) / h_grid
+        # d xi / d Fx through the residual (creepage per newton), > 0
+        gain = (rx_res / dt + vx * rx_slope) / vx
+        fx_prev = state[17]
+        xi = xi0
         fx = 0.0
         fric = 0.0
         a_m = 0.0
@@ -159,6 +170,43 @@ def step_kernel(
             cube = normal ** (1.0 / 3.0)
             a_m = a1 * cube
             b_m = b1 * cube
+            if rx_res > 0.0 and gain > 0.0:
+                # g(F) = F - FASTSIM(xi0 + gain F - rx (F_prev) / (dt V)) rises
+                # monotonically and |FASTSIM| <= mu N brackets the root.
+                shift = xi0 - rx_res * fx_prev / (dt * vx)
+                lo_f = -mu * normal
+                hi_f = mu * normal
+                f_lo, _, _ = fastsim_kernel(a_m, b_m, normal, mu, shift + gain * lo_f, 0.0, 0.0, vx, g_mod,
+                                            c11, c22, c23, px, py, pz, sxs, sys, cx, cy, carea, release, dens)
+                g_lo = lo_f - f_lo
+                f_hi, _, _ = fastsim_kernel(a_m, b_m, normal, mu, shift + gain * hi_f, 0.0, 0.0, vx, g_mod,
+                                            c11, c22, c23, px, py, pz, sxs, sys, cx, cy, carea, release, dens)
+                g_hi = hi_f - f_hi
+                side = 0
+                root = fx_prev
+                for _it in range(100):
+                    if g_hi - g_lo == 0.0:
+                        root = 0.5 * (lo_f + hi_f)
+                    else:
+                        root = hi_f - g_hi * (hi_f - lo_f) / (g_hi - g_lo)
+                    f_r, _, _ = fastsim_kernel(a_m, b_m, normal, mu, shift + gain * root, 0.0, 0.0, vx, g_mod,
+                                               c11, c22, c23, px, py, pz, sxs, sys, cx, cy, carea, release, dens)
+                    g_r = root - f_r
+                    if abs(g_r) <= 1e-9 * (1.0 + mu * normal) or hi_f - lo_f <= 1e-12 * (1.0 + mu * normal):
+                        break
+                    if g_r > 0.0:
+                        hi_f = root
+                        g_hi = g_r
+                        if side == 1:
+                            g_lo *= 0.5  # Illinois: keep the stale end from stalling
+                        side = 1
+                    else:
+                        lo_f = root
+                        g_lo = g_r
+                        if side == -1:
+                            g_hi *= 0.5
+                        side = -1
+                xi = shift + gain * root
             fx, fy, fric = fastsim_kernel(a_m, b_m, normal, mu, xi, 0.0, 0.0, vx, g_mod, c11, c22, c23,
                                           px, py, pz, sxs, sys, cx, cy, carea, release, dens)
             # --- paper Eq. 1: frictional work density at every rail surface point in the patch
@@ -227,7 +275,8 @@ def step_kernel(
         state[8] += torque * om * dt
         # moving contact: N V dw/dx of the modal rail, minus the change of the
         # residual spring's energy with position at constant force (N^2 V r'/2)
-        state[9] += (normal * vx * slope - 0.5 * normal * normal * vx * r_slope) * dt
+        state[9] += (normal * vx * slope - 0.5 * normal * normal * vx * r_slope
+                     - 0.5 * fx * fx * vx * rx_slope) * dt
         state[10] += track_power * dt
         state[11] += c_p * (zsd - zwd) ** 2 * dt
         state[12] += -fx * xi * vx * dt
@@ -236,6 +285,7 @@ def step_kernel(
         pot = m_w * gravity * zw + m_s * gravity * zs + 0.5 * k_p * (zs - zw) ** 2
         if normal > 0.0:
             pot += 0.4 * c_h * delta ** 2.5 + 0.5 * r_res * normal * normal
+        pot += 0.5 * rx_res * fx * fx
         for k in range(m):
             kin += 0.5 * qd[k] * qd[k]
             pot += 0.5 * omega2[k] * q[k] * q[k]
@@ -247,8 +297,8 @@ def step_kernel(
         out[row, 4] = xi
         out[row, 5] = zw
         out[row, 6] = w_r
-        out[row, 7] = u_r
-        out[row, 8] = u_rd
+        out[row, 7] = u_r - rx_res * fx
+        out[row, 8] = u_rd - rx_res * (fx - fx_prev) / dt - vx * rx_slope * fx
         out[row, 9] = a_m
         out[row, 10] = b_m
         out[row, 11] = state[8]
@@ -261,6 +311,7 @@ def step_kernel(
         out[row, 18] = pot
         out[row, 19] = om
         out[row, 20] = state[15]
+        state[17] = fx
         # --- symplectic Euler update
         for k in range(m):
             qd[k] += dt * (force_q[k] - omega2[k] * q[k] - cqd[k])

@@ -28,16 +28,16 @@ Method (choice and convergence study in docs/vehicle-track.md)
   filter (D. J. Thompson, *Railway Noise and Vibration*, Elsevier 2009,
   section 5.6): it removes rail waves shorter than the patch, which a point
   contact would otherwise feel at full strength.
-* Static (residual) correction, vertical: the quasi-static flexibility of
-  the truncated modes at the contact point, ``r(x) = d(x) K^-1 d(x)^T -
-  sum_i d(x) phi_i^2 / omega_i^2`` (d the patch-filtered railhead operator),
-  tabulated along the run with one sparse factorisation of K, acts as a
-  spring in series with Hertz. Without it the local rail compliance under
-  the wheel keeps growing with every kHz of modes kept (docs: convergence);
-  with it the static deflection is exact whatever the truncation. The
-  longitudinal residual is not added (it would make the creepage depend on
-  the rate of change of the creep force); the modal-truncation study shows
-  the longitudinal force converged at the default ``mode_fmax_hz``.
+* Static (residual) correction: the quasi-static flexibility of the
+  truncated modes at the contact point, ``r(x) = d(x) K^-1 d(x)^T -
+  sum_i (d(x) phi_i)^2 / omega_i^2`` (d the patch-filtered railhead operator
+  in z, and in x for the surface), tabulated along the run with one sparse
+  factorisation of K, acts as a spring in series with the contact. Vertically
+  ``N = C_H (d0 - r_z N)^1.5`` is solved by Newton; longitudinally the
+  railhead surface moves by ``-r_x Fx`` besides its modal part, so the
+  creepage depends on the creep force's rate of change and FASTSIM is solved
+  implicitly (bracketed secant). With it the static deflection is exact
+  whatever the truncation; the cross term r_xz is neglected.
 * The vehicle is a wheel with the primary suspension and the sprung mass
   (:mod:`railcorr.models.vehicle`); normal contact by Hertz with loss of
   contact; tangential contact by FASTSIM at every step; wear by paper Eq. 1
@@ -114,6 +114,7 @@ class TrackReduction:
     diag_damping: np.ndarray
     info: dict[str, Any] = field(default_factory=dict)
     static_z: np.ndarray | None = None
+    static_x: np.ndarray | None = None
 
     @property
     def residual_z(self) -> np.ndarray:
@@ -123,6 +124,14 @@ class TrackReduction:
         modal = (self.shapes_z**2 / self.omega2).sum(axis=1) if self.mode_count else 0.0
         # Truncated modes can only add flexibility; clip round-off below zero.
         return np.ascontiguousarray(np.maximum(self.static_z - modal, 0.0))
+
+    @property
+    def residual_x(self) -> np.ndarray:
+        """Longitudinal (railhead surface) residual flexibility of the modes left out, m/N."""
+        if self.static_x is None:
+            return np.zeros(len(self.x_grid_m))
+        modal = (self.shapes_x**2 / self.omega2).sum(axis=1) if self.mode_count else 0.0
+        return np.ascontiguousarray(np.maximum(self.static_x - modal, 0.0))
 
     @property
     def mode_count(self) -> int:
@@ -144,6 +153,7 @@ class TrackReduction:
             self.diag_damping[keep].copy(),
             dict(self.info),
             self.static_z,
+            self.static_x,
         )
 
     def subset(self, keep: np.ndarray) -> "TrackReduction":
@@ -157,6 +167,7 @@ class TrackReduction:
             self.diag_damping[keep].copy(),
             dict(self.info),
             self.static_z,
+            self.static_x,
         )
 
 
@@ -214,11 +225,13 @@ def reduction_from_modes(
     dx = sp.csr_matrix(dx)
     shapes_z = np.asarray(dz @ phi)
     shapes_x = np.asarray(dx @ phi)
-    static_z = None
+    static_z = static_x = None
     if stiffness_matrix is not None:
         lu = splu(sp.csc_matrix(stiffness_matrix))
         sol = lu.solve(np.asarray(dz.T.todense()))
         static_z = np.asarray(dz.multiply(sol.T).sum(axis=1)).ravel()
+        sol = lu.solve(np.asarray(dx.T.todense()))
+        static_x = np.asarray(dx.multiply(sol.T).sum(axis=1)).ravel()
     if damping_matrix is None:
         cm = np.zeros((phi.shape[1], phi.shape[1]))
     else:
@@ -227,7 +240,8 @@ def reduction_from_modes(
     diag = loss_factor * omega
     return TrackReduction(x, np.ascontiguousarray(shapes_z), np.ascontiguousarray(shapes_x), omega**2,
                           np.ascontiguousarray(cm), diag,
-                          {"grid_step_m": grid_step_m, "patch_half_length_m": patch_half_length_m}, static_z)
+                          {"grid_step_m": grid_step_m, "patch_half_length_m": patch_half_length_m}, static_z,
+                          static_x)
 
 
 def patch_weights(half_length_m: float, step_m: float) -> np.ndarray:
@@ -375,6 +389,7 @@ def simulate(
         q = np.zeros(0)
     qd = np.zeros(m)
     residual = track.residual_z
+    residual_x = track.residual_x
     r0 = (1 - t) * residual[i] + t * residual[i + 1]
     w_r0 = float(sz0 @ q) - r0 * load
     delta0 = contact.hertz.approach_m(load)
@@ -385,6 +400,7 @@ def simulate(
     state[4] = state[2] + vehicle.static_spring_extension_m
     state[7] = speed_m_per_s * (1.0 - xi0) / vehicle.wheel_radius_m
     state[16] = load
+    state[17] = fx0
     c11, c22, c23 = contact.kalker()
     shape = (contact.grid_ny, contact.grid_nx)
     px, py, pz, sxs, sys_, cx, cy = (np.zeros(shape) for _ in range(7))
@@ -402,7 +418,7 @@ def simulate(
         chunk = min(chunk_steps, n_steps - done)
         step_kernel(
             chunk, dt_s,
-            track.omega2, track.modal_damping, track.diag_damping, float(xg[0]), h, track.shapes_z, track.shapes_x, residual,
+            track.omega2, track.modal_damping, track.diag_damping, float(xg[0]), h, track.shapes_z, track.shapes_x, residual, residual_x,
             vehicle.wheel_mass_kg, vehicle.sprung_mass_kg, vehicle.total_mass_kg, vehicle.wheel_inertia_kg_m2,
             vehicle.wheel_radius_m, vehicle.primary_stiffness_n_per_m, vehicle.primary_damping_ns_per_m, g,
             vehicle.driving_torque_n_m,
@@ -417,6 +433,7 @@ def simulate(
         if progress is not None:
             progress(done / n_steps, "time stepping")
     columns = {name: out[:, k].copy() for k, name in enumerate(OUT_COLUMNS)}
+    rx0 = (1 - t) * residual_x[i] + t * residual_x[i + 1]
     initial = {"creepage": xi0, "approach_m": delta0, "rail_z_m": w_r0, "static_load_n": load,
-               "residual_flexibility_m_per_n": float(r0)}
+               "residual_flexibility_m_per_n": float(r0), "residual_flexibility_x_m_per_n": float(rx0)}
     return TransientResult(columns, wear_grid, work, initial, n_steps, dt_s)
