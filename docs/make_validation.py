@@ -164,7 +164,7 @@ def family_tables() -> tuple[str, list]:
 def track_convergence() -> str:
     """Selected paper-track (type II) modes for three rail meshes (fine / coarse element length)."""
     meshes = ((0.02, 0.1), (0.01, 0.05), (0.005, 0.025))
-    picks = (("longitudinal", 0), ("longitudinal", 9), ("vertical", 0), ("vertical", 20), ("lateral", 0), ("lateral", 30), ("torsion", 0), ("torsion", 40))
+    picks = (("longitudinal", 0), ("longitudinal", 9), ("vertical", 0), ("vertical", 20), ("lateral", 0), ("lateral", 30), ("torsion", 0), ("torsion", 19))
     rows = []
     for fine, coarse in meshes:
         model = build_model(TrackModel(longitudinal="type-II", element_length_m=fine, coarse_element_length_m=coarse))
