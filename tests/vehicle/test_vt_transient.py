@@ -193,3 +193,28 @@ def test_contact_filter_matches_analytic_wavenumber_response():
         ka = k * a
         analytic = 3 * (np.sin(ka) - ka * np.cos(ka)) / ka**3
         assert np.sum(w * np.cos(k * s)) == pytest.approx(analytic, abs=1e-3)
+
+
+def test_longitudinal_residual_gives_the_static_surface_displacement(contact):
+    # A slowly rolling, driven wheel pushes the railhead surface back by
+    # Fx * G_xx, with G_xx = d K^-1 d^T the static flexibility of the
+    # railhead-surface point (axial plus head-offset bending), computed here
+    # with a direct solve of the FE system. Modes to only 1 kHz plus the
+    # residual correction must reproduce it (quasi-static: 0.5 %); the plain
+    # truncation misses part of it.
+    beam = BeamTrack(length_m=10.0, element_m=0.05, kz_per_m2=1e8, kx_per_m2=1e7)
+    f, phi = beam.modes(1000.0)
+    red = reduction_from_modes(f, phi, beam.C, beam.displacement_operator, 4.5, 5.5, 1e-3, stiffness_matrix=beam.K)
+    veh = vehicle_parameters(Vehicle(), 0.15)
+    r = simulate(red, veh, contact, 2.0, 4.9, 0.2, 1e-5)
+    d = beam.displacement_operator([5.1], "x").toarray()
+    g_xx = float((d @ np.linalg.solve(beam.K, d.T))[0, 0])
+    # The undamped test rail keeps a small longitudinal oscillation after the
+    # start (the force on the moving point changes its modal loads), so the
+    # last 0.1 m are averaged; the creep force stays at mu_t Q (0.5 %).
+    last = r["x_m"] > 5.0
+    fx = r["longitudinal_force_n"][last].mean()
+    assert fx == pytest.approx(0.15 * veh.static_wheel_load_n, rel=5e-3)
+    assert r["rail_x_m"][last].mean() == pytest.approx(-fx * g_xx, rel=5e-3)
+    modal_only = float(np.sum((d @ phi) ** 2 / (2 * np.pi * f) ** 2))
+    assert modal_only < 0.99 * g_xx  # the truncation alone would miss > 1 %
