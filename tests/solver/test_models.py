@@ -177,7 +177,8 @@ def test_rig_constraint_values_per_fastening(ctype, count, values):
 
 
 def test_free_rig_rail_longitudinal_modes_follow_the_bar_formula():
-    res = modal_analysis(build_model(RigModel(constraint=1)), 10000.0)
+    rig = build_model(RigModel(constraint=1))
+    res = modal_analysis(rig, 10000.0)
     assert res.count_check["ok"]
     lon = longitudinal(res)
     compression = lon[lon > 100.0]
@@ -187,6 +188,17 @@ def test_free_rig_rail_longitudinal_modes_follow_the_bar_formula():
     n = np.arange(1, compression.size + 1)
     np.testing.assert_allclose(compression, n * C_BAR / (2 * 1.6), rtol=2e-3)
     assert compression.size == 6  # 6 x 1616 Hz < 10 kHz < 7 x 1616 Hz
+    # Their railhead x-shapes at accelerometers 1-9 (x = 0 ... 1.6 m) are the
+    # free-bar shapes cos(n pi x / L): MAC > 0.99 (the foot offset adds a
+    # small bending part, the head point moves by u + h theta_y).
+    x_pos = rig.positions_m[:9]
+    read = rig.readout_operator("x")[:9]
+    lon_idx = [i for i, (f, fam) in enumerate(zip(res.frequency_hz, res.families)) if fam == "longitudinal" and f > 100.0]
+    for order, i in enumerate(lon_idx, start=1):
+        shape = read @ res.shapes[:, i]
+        ref = np.cos(order * np.pi * x_pos / 1.6)
+        mac = (shape @ ref) ** 2 / ((shape @ shape) * (ref @ ref))
+        assert mac > 0.99
 
 
 def test_free_rig_rail_vertical_bending_modes():
