@@ -220,3 +220,46 @@ def test_torsion_with_restrained_warping_simply_supported():
     # frequency by about 40 % over Saint-Venant.
     np.testing.assert_allclose(f[:5], ref, rtol=1e-3)
     assert ref[-1] > 1.3 * np.sqrt(gj / (RHO * ip)) * k[-1] / (2 * np.pi)
+
+
+def test_coupled_flexural_torsional_modes_of_a_monosymmetric_beam():
+    # Simply supported (v = theta = 0, free warping) beam whose shear centre
+    # lies e below the centroid (54E1-like constants). With v_s = V sin kx,
+    # theta = Theta sin kx (Vlasov; Gere & Lin, J. Franklin Inst. 266, 1958):
+    #   K = [[EI_z k^4, 0], [0, GJ k^2 + E Gamma k^4]] on (v_s, theta),
+    #   M = [[rho A + rho I_z k^2, -rho A e], [-rho A e, rho I_c + rho A e^2 + rho Gamma k^2]],
+    # I_c the polar moment about the centroid; the lateral rotary inertia
+    # rho I_z k^2 and warping inertia rho Gamma k^2 are the FE's too.
+    from railcorr.fe.assembly import BeamSection, Structure
+
+    A, Iy, Iz, J, Gam, e = 6.977e-3, 2.338e-5, 4.192e-6, 1.87e-6, 1.17e-8, 0.0293
+    sec = BeamSection(A, Iy, Iz, J, 1e3 * A, 1e3 * A, 0.08, 0.075, 0.14, warping_constant_m6=Gam, shear_centre_z_m=-e)
+    L, ne = 4.0, 80
+    x = np.linspace(0.0, L, ne + 1)
+    s = Structure()
+    xyz = np.column_stack([x, 0 * x, 0 * x])
+    nodes = s.add_nodes(xyz)
+    rates = s.add_nodes(xyz)
+    s.add_beams(nodes[:-1], nodes[1:], sec, STEEL, warping_a=rates[:-1], warping_b=rates[1:])
+    keep_only(s, nodes, [1, 3, 5])
+    s.fix(rates, [1, 2, 3, 4, 5])
+    s.fix([nodes[0], nodes[-1]], [1, 3])
+    f, *_ = frequencies(s, 3000.0)
+    ref = []
+    for n in range(1, 12):
+        k = n * np.pi / L
+        Km = np.diag([E * Iz * k**4, G * J * k**2 + E * Gam * k**4])
+        Mm = RHO * np.array([[A + Iz * k**2, -A * e], [-A * e, Iy + Iz + A * e**2 + Gam * k**2]])
+        ref.extend(np.sqrt(sla.eigh(Km, Mm, eigvals_only=True)) / (2 * np.pi))
+    ref = np.sort(ref)[:8]
+    # The lowest eight modes (both branches; up to n = 6 lateral): cubic
+    # elements, 13+ elements per half-wave, error below 1e-4; 1e-3. The coupling must
+    # matter: the same beam with e = 0 has modes up to ~4 % away.
+    np.testing.assert_allclose(f[: ref.size], ref, rtol=1e-3)
+    uncoupled = []
+    for n in range(1, 12):
+        k = n * np.pi / L
+        uncoupled.append(np.sqrt(E * Iz * k**4 / (RHO * (A + Iz * k**2))) / (2 * np.pi))
+        uncoupled.append(np.sqrt((G * J * k**2 + E * Gam * k**4) / (RHO * (Iy + Iz + Gam * k**2))) / (2 * np.pi))
+    uncoupled = np.sort(uncoupled)[:8]
+    assert np.max(np.abs(ref / uncoupled - 1)) > 0.02

@@ -41,6 +41,9 @@ class BeamSection:
     ``bottom_m`` down to the bottom surface (foot, > 0 as a distance).
     ``warping_constant_m6`` (Gamma, m^6) is used only by beams given warping
     nodes (:meth:`Structure.add_beams`); 0 means Saint-Venant torsion.
+    ``shear_centre_z_m`` is the height of the shear centre above the centroid
+    (m, negative for a rail, whose shear centre lies in the lower web); it is
+    used with warping nodes, to couple lateral bending and torsion.
     """
 
     area_m2: float
@@ -53,6 +56,7 @@ class BeamSection:
     bottom_m: float
     width_bottom_m: float
     warping_constant_m6: float = 0.0
+    shear_centre_z_m: float = 0.0
     source: str = ""
 
     def as_dict(self) -> dict:
@@ -196,8 +200,36 @@ class Structure:
                     s.second_moment_y_m4 + s.second_moment_z_m4,
                     lumped=lumped,
                 )
-                wdofs = np.stack([a * 6 + 3, warp[0] * 6, b * 6 + 3, warp[1] * 6], axis=1)
-                scatter(wdofs, Kw, Mw, None)
+                # One 14-dof element: the 12 beam dofs plus the two twist rates.
+                ne = K.shape[0]
+                K14 = np.zeros((ne, 14, 14))
+                M14 = np.zeros((ne, 14, 14))
+                K14[:, :12, :12] = K
+                M14[:, :12, :12] = M
+                w = (3, 12, 9, 13)
+                K14[np.ix_(range(ne), w, w)] += Kw
+                M14[np.ix_(range(ne), w, w)] += Mw
+                e = -float(s.shear_centre_z_m)  # shear centre this far below the centroid
+                if e:
+                    # Vlasov: bending strain energy of the shear-centre line,
+                    # v_s = v + e theta_x, theta_z,s = theta_z + e theta_x'
+                    # (offset kinematics of fe.elements.offset_operator with
+                    # dz = -e); the mass stays on the centroid, so M keeps
+                    # its families uncoupled. Only the lateral bending block
+                    # of K is transformed (it is the only one that sees v, theta_z).
+                    T = np.eye(14)
+                    for row, col in ((1, 3), (5, 12), (7, 9), (11, 13)):
+                        T[row, col] = e
+                    lat = np.zeros((ne, 14, 14))
+                    idx = np.ix_(range(ne), (1, 5, 7, 11), (1, 5, 7, 11))
+                    lat[idx] = K14[idx]
+                    K14[idx] = 0.0
+                    K14 = K14 + np.einsum("ji,ejk,kl->eil", T, lat, T)
+                dofs = np.concatenate(
+                    [a[:, None] * 6 + np.arange(6), b[:, None] * 6 + np.arange(6), warp[0][:, None] * 6, warp[1][:, None] * 6], axis=1
+                )
+                scatter(dofs, K14, M14, None)
+                continue
             dofs = np.concatenate([a[:, None] * 6 + np.arange(6), b[:, None] * 6 + np.arange(6)], axis=1)
             scatter(dofs, K, M, None)
 
