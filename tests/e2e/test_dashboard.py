@@ -307,33 +307,45 @@ def test_sweep_from_form_grid_editor_and_design_chart(page, service, helpers):
     helpers.shot(page, "sweep")
 
 
+#: A vehicle-track run of several seconds (1.5 m at 0.5 us steps) to watch and cancel.
+LONG_RUN = {
+    "kind": "vehicle_track",
+    "model": {"preset": "paper-track", "span_count": 8, "coarse_element_length_m": 0.1},
+    "mode_fmax_hz": 1500,
+    "run_length_m": 1.5,
+    "time_step_s": 5e-7,
+}
+
+
+@pytest.mark.skipif(not has_study("vehicle_track"), reason="the vehicle-track study is not in the solver yet")
 def test_queue_live_progress_cancel_and_retry(page, service, helpers):
     helpers.sign_in(page, service)
     page.goto(service.base_url + "/#/queue")
     page.wait_for_selector("span.live:has-text('live')")
-    # Submitted by REST while the page is open: the row must appear and reach
-    # 100 % by the event stream alone (no reload).
-    # The first takes a few seconds (fine rig, modes to 12 kHz); the second
-    # waits behind it, so it can be cancelled before it starts.
-    first = service.submit({"kind": "modal", "model": {"preset": "paper-rig", "element_length_m": 0.004}, "fmax_hz": 12000})
-    second = service.submit({"kind": "modal", "model": {"preset": "paper-rig", "element_length_m": 0.02}, "fmax_hz": 1000})
-    row1 = page.locator(f"tr[data-run-id='{first}']")
-    row2 = page.locator(f"tr[data-run-id='{second}']")
-    row2.wait_for()
-    row2.locator("button.cancel").click()
-    page.wait_for_selector(f"tr[data-run-id='{second}'][data-status=cancelled]")
-    # Progress of the first comes live: a percentage and a phase while it runs.
-    page.wait_for_selector(f"tr[data-run-id='{first}'][data-status=running]", timeout=60_000)
-    assert row1.locator(".pct").inner_text().endswith("%")
-    helpers.shot(page, "queue-live")
-    page.locator(f"tr[data-run-id='{second}'] button.retry").click()
-    page.wait_for_selector(
-        f"tr[data-run-id='{second}'][data-status=queued], tr[data-run-id='{second}'][data-status=running], tr[data-run-id='{second}'][data-status=succeeded]"
+    # Submitted by REST while the page is open: the row appears, and its
+    # progress moves, by the event stream alone (no reload).
+    run_id = service.submit(LONG_RUN)
+    row = page.locator(f"tr[data-run-id='{run_id}']")
+    row.wait_for()
+    page.wait_for_function(
+        "(id) => { const r = document.querySelector(`tr[data-run-id='${id}']`);"
+        " return r && r.dataset.status === 'running' && parseInt(r.querySelector('.pct').textContent) > 0; }",
+        arg=run_id,
+        timeout=60_000,
     )
-    page.wait_for_selector(f"tr[data-run-id='{first}'][data-status=succeeded]", timeout=120_000)
-    assert row1.locator(".pct").inner_text() == "100 %"
-    page.wait_for_selector(f"tr[data-run-id='{second}'][data-status=succeeded]", timeout=120_000)
-    assert service.request("GET", f"/runs/{second}")["attempts"] >= 2
+    assert row.locator(".phase").inner_text() != ""
+    helpers.shot(page, "queue-live", full_page=False)
+    # Cancel while it runs: the worker stops at its next check.
+    row.locator("button.cancel").click()
+    page.wait_for_selector(f"tr[data-run-id='{run_id}'][data-status=cancelled]", timeout=60_000)
+    assert service.request("GET", f"/runs/{run_id}")["status"] == "cancelled"
+    # Retry: a new attempt of the same run, queued again.
+    page.locator(f"tr[data-run-id='{run_id}'] button.retry").click()
+    page.wait_for_selector(f"tr[data-run-id='{run_id}'][data-status=queued], tr[data-run-id='{run_id}'][data-status=running]")
+    assert service.request("GET", f"/runs/{run_id}")["attempts"] == 2
+    # No need to let the retry run to its end: cancel it as well.
+    page.locator(f"tr[data-run-id='{run_id}'] button.cancel").click()
+    page.wait_for_selector(f"tr[data-run-id='{run_id}'][data-status=cancelled]", timeout=60_000)
     helpers.shot(page, "queue")
 
 

@@ -82,12 +82,14 @@ export async function render(view, ctx) {
     if (s.speed_kmh) parts.push(`${s.speed_kmh} km/h`);
     return parts.join(", ");
   }
+  let loading = 0;
   async function load(append = false) {
-    if (!append) {
-      offset = 0;
-      tbody.replaceChildren();
-    }
+    if (!append) offset = 0;
+    // A newer search replaces an older one still in flight.
+    const mine = ++loading;
     const answer = await api("/runs", { query: query() });
+    if (mine !== loading) return;
+    if (!append) tbody.replaceChildren();
     for (const run of answer.items) {
       const box = h("input", { type: "checkbox", "aria-label": `Select run ${shortId(run.id)}`, checked: selected.has(run.id), dataset: { runId: run.id } });
       box.addEventListener("change", () => {
