@@ -148,6 +148,7 @@ def beam_section_from(props: SectionProperties, source: str, **override) -> Beam
         bottom_m=props.centroid_z_m - props.z_min_m,
         width_bottom_m=props.width_at_bottom_m,
         warping_constant_m6=props.warping_constant_m6,
+        shear_centre_z_m=props.shear_centre_z_m - props.centroid_z_m,
         source=source,
     )
     values.update(override)
