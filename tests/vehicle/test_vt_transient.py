@@ -218,3 +218,41 @@ def test_longitudinal_residual_gives_the_static_surface_displacement(contact):
     assert r["rail_x_m"][last].mean() == pytest.approx(-fx * g_xx, rel=5e-3)
     modal_only = float(np.sum((d @ phi) ** 2 / (2 * np.pi * f) ** 2))
     assert modal_only < 0.99 * g_xx  # the truncation alone would miss > 1 %
+
+
+def test_moving_load_dynamic_amplification_matches_fryba(contact):
+    # Steady state of a constant load F moving at speed V on an infinite,
+    # viscously damped beam on a Winkler foundation (Fryba, Vibration of
+    # solids and structures under moving loads, 1972, ch. 6): in the moving
+    # frame EI w'''' + m V^2 w'' - c V w' + k w = F delta(s), so under the load
+    #   w(0) = (F / pi) * integral_0^inf Re[1 / (EI q^4 - m V^2 q^2 + k + i c V q)] dq,
+    # which tends to F beta / (2k) / sqrt(1 - (V/V_cr)^2) without damping.
+    # A soft test beam puts V_cr = (4 k EI / m^2)^(1/4) at 79.5 m/s; a very
+    # light wheel (10 kg) under a 1 t sprung mass on a soft spring is
+    # practically a constant force. 10 % damping clears the start transient
+    # within the run. Residual error: the finite 24 m beam and modes to
+    # 400 Hz plus the static correction (0.15 % at V/V_cr = 0.5); bound 1 %.
+    from scipy.integrate import quad
+
+    from railcorr.models.vehicle import VehicleParameters
+
+    ei, m, k = 1.0e5, 100.0, 1.0e6
+    cz = 0.1 * 2 * np.sqrt(k * m)
+    beam = BeamTrack(length_m=24.0, element_m=0.05, ei=ei, mass_per_m=m, kz_per_m2=k, cz_per_m2=cz,
+                     kx_per_m2=1e6, cx_per_m2=1e3)
+    f, phi = beam.modes(400.0)
+    red = reduction_from_modes(f, phi, beam.C, beam.displacement_operator, 5.0, 19.0, 2e-3, stiffness_matrix=beam.K)
+    veh = VehicleParameters(0.46, 10.0, 1.0, 1000.0, 1e4, 0.0, 0.0)
+    load = veh.static_wheel_load_n
+    v_cr = (4 * k * ei / m**2) ** 0.25
+    speed = 0.5 * v_cr
+    r = simulate(red, veh, contact, speed, 6.0, 12.0, 2e-5)
+
+    def integrand(q):
+        return (1.0 / (ei * q**4 - m * speed**2 * q**2 + k + 1j * cz * speed * q)).real
+
+    w_ref = load / np.pi * quad(integrand, 0.0, np.inf, limit=400)[0]
+    beta = (k / (4 * ei)) ** 0.25
+    assert w_ref > 1.1 * load * beta / (2 * k)  # the speed effect being tested: +15 %
+    tail = (r["x_m"] > 15.0) & (r["x_m"] < 18.0)
+    assert np.mean(-r["rail_z_m"][tail]) == pytest.approx(w_ref, rel=0.01)
