@@ -59,7 +59,12 @@ def main() -> int:
     env.setdefault("OPENBLAS_NUM_THREADS", "1")
     env.setdefault("OMP_NUM_THREADS", "1")
     env.setdefault("NUMBA_CACHE_DIR", str(ROOT / ".cache" / "numba"))
-    out = {"goal": "paper-track modal analysis to 2 kHz under 10 s (build + solve)", "cases": {}}
+    out = {
+        "goal": "paper-track modal analysis to 2 kHz under 10 s (build + solve)",
+        # Other processes on the machine slow the timings; record the load.
+        "load_average_1min_before": round(os.getloadavg()[0], 2),
+        "cases": {},
+    }
     ok = True
     for name, (spec, fmax, goal) in CASES.items():
         proc = subprocess.run(
@@ -79,6 +84,7 @@ def main() -> int:
         out["cases"][name] = row
         print(f"{name}: {row['dof_count']} dofs, {row['mode_count']} modes, build {row['build_s']} s, "
               f"modal {row['modal_s']} s, peak RSS {row['peak_rss_mib']} MiB", flush=True)
+    out["load_average_1min_after"] = round(os.getloadavg()[0], 2)
     (HERE / "results").mkdir(exist_ok=True)
     (HERE / "results" / "solver_modal.json").write_text(json.dumps(out, indent=2))
     return 0 if ok else 1
