@@ -24,6 +24,10 @@ quadratic rotation fields that depend on the shear parameter
 shape functions with 4-point Gauss quadrature, exact for the degree-6
 polynomial products involved. For ``phi -> 0`` they reduce to the classical
 Hermite (Euler-Bernoulli) matrices, which the tests check.
+
+Torsion is Saint-Venant (linear twist) in the 12-dof element; rails use
+:func:`warping_torsion_matrices` (Vlasov, twist and twist rate) instead,
+assembled by :meth:`railcorr.fe.assembly.Structure.add_beams`.
 """
 
 from __future__ import annotations

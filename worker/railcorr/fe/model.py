@@ -6,12 +6,14 @@ energy split names the classical rail wave types:
 * 0 longitudinal: rail axial displacement u;
 * 1 vertical: rail w and the bending rotation theta_y (vertical plane);
 * 2 lateral: rail v and the bending rotation theta_z (lateral plane);
-* 3 torsion: rail theta_x;
+* 3 torsion: rail theta_x and, where the rail has Vlasov torsion, its twist
+  rate theta_x' (the dof 0 of a companion node, see models.common.add_rail);
 * 4 other: every dof not on the rail (sleepers, the rig's I-beam, ...).
 
-The beam mass matrices do not couple these groups (axial, two bending planes
-and torsion are uncoupled in an x-aligned beam with the centroid as reference
-axis), so the split ``phi_f^T M_ff phi_f`` is exact and sums to the total.
+The mass matrices do not couple these groups (axial, two bending planes and
+torsion are uncoupled in an x-aligned beam with the mass on the centroid; the
+shear-centre coupling of lateral bending and torsion is in K only), so the
+split ``phi_f^T M_ff phi_f`` is exact and sums to the total (tested).
 """
 
 from __future__ import annotations

@@ -1,7 +1,8 @@
 """The ``paper-rig`` preset: the 1/5-scale rail on a steel I-beam (paper 2.3).
 
 * Rail: Timoshenko beam, ``element_length_m`` (5 mm) elements, free ends,
-  section of the estimated scaled profile (``data/rig_rail.json``).
+  section of the estimated scaled profile (``data/rig_rail.json``),
+  Vlasov torsion about the shear centre as on the track.
 * I-beam: IPE 200 estimate (:data:`railcorr.fe.sections.IPE200`), as long as
   the rail, 20 mm elements (paper 2.3.2 uses 20 mm along the beam), its
   centroid :data:`~railcorr.fe.sections.IPE200` half-depth below the rail

@@ -5,7 +5,8 @@ Paper section 2.1.1 and the physics brief section 2, in beam fidelity:
 * rail: 3D Timoshenko beam on its neutral axis (model z = 0), 54E1 section
   (:func:`railcorr.fe.sections.rail_54e1_section`), elements of
   ``element_length_m`` in the fine zone and ``coarse_element_length_m``
-  elsewhere; rail ends free;
+  elsewhere; rail ends free; torsion with restrained warping about the
+  shear centre (Vlasov, :func:`railcorr.models.common.add_rail`);
 * fastening at every sleeper: the paper's 3 x 4 pattern under the foot
   (3 columns along x, :data:`COLUMN_SPACING_M` apart, 4 rows across the foot
   at the centres of four equal strips of the 140 mm foot), attached at the
