@@ -44,6 +44,17 @@ def test_track_geometry_mesh_and_positions(track):
     assert set(np.unique(track.dof_family)) == {0, 1, 2, 3, 4}
 
 
+@pytest.mark.parametrize("spans", [4, 10, 34, 120])
+def test_track_positions_fit_any_span_count(spans):
+    model = build_model(TrackModel(span_count=spans))
+    lo, hi = model.rail_x_range_m
+    assert lo < model.origin_x_m < model.positions_m[0]
+    assert model.positions_m[-1] <= hi
+    assert model.readout_operator("z").shape == (20, model.n)
+    if spans >= 34:
+        assert model.positions_m[1] - model.origin_x_m == pytest.approx(0.6)
+
+
 def test_track_rail_mass_and_symmetry(track):
     # A uniform axial translation of the rail carries exactly the rail mass
     # rho A L = 54.77 kg/m x 20.54 m (the consistent bar mass rows sum to it).

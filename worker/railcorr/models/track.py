@@ -81,7 +81,14 @@ def layout(spec: TrackModel) -> dict:
     spacing = min(POSITION_SPACING_M, 0.9 * length / (n + 1))
     target = 0.5 * length - 0.5 * (n + 1) * spacing
     mids = sleepers[:-1] + 0.5 * spec.sleeper_spacing_m
-    origin = float(mids[np.argmin(np.abs(mids - target))])
+    fits = mids[mids + n * spacing <= length - 1e-9]
+    if fits.size:
+        origin = float(fits[np.argmin(np.abs(fits - target))])
+    else:
+        # A track too short for the pattern: start at the first mid-span and
+        # squeeze the positions onto the rest of the rail.
+        origin = float(mids[0])
+        spacing = 0.95 * (length - origin) / n
     positions = origin + spacing * np.arange(1, n + 1)
     fine = (max(0.0, origin - FINE_MARGIN_M), min(length, positions[-1] + FINE_MARGIN_M))
     return dict(length_m=length, sleepers_m=sleepers, origin_m=origin, positions_m=positions, fine_zone_m=fine, position_spacing_m=spacing)
