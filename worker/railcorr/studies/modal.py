@@ -65,5 +65,6 @@ def run(study: Any, progress: Progress, should_stop: ShouldStop) -> StudyResult:
         "mode_count": int(modal.frequency_hz.size),
         "family_counts": modal.family_counts(),
         "count_check": modal.count_check,
+        "rigid_body_modes_dropped": int(modal.rigid_body_count),
     }
     return StudyResult(summary=summary, items=[modes_item(model, modal)])
