@@ -133,3 +133,17 @@ def test_fastsim_traction_curve_is_monotone_and_bounded(patch):
     r = fastsim(a, b, load, 2e-3, shear_modulus_pa=G_STEEL)
     local = -(r.px_pa * r.sx_m_per_s + r.py_pa * r.sy_m_per_s)
     assert local.min() >= 0.0
+
+
+def test_fastsim_spin_linear_range_matches_kalker(patch):
+    # Pure spin at small magnitude: Kalker's linear theory Fy = -G c^3 C23 phi
+    # with c = sqrt(a b); FASTSIM uses L3 = pi a sqrt(a/b) / (4 G C23), which
+    # reproduces it exactly in full adhesion (grid error O(1/n^2), 1 % bound),
+    # and no longitudinal force by symmetry.
+    a, b, load = patch
+    _, _, c23 = kalker_coefficients(a / b, NU_STEEL)
+    phi = 1e-4  # 1/m; c phi = 6e-7, deep in the linear range
+    r = fastsim(a, b, load, 0.0, 0.0, phi, shear_modulus_pa=G_STEEL)
+    c = math.sqrt(a * b)
+    assert r.fy_n == pytest.approx(-G_STEEL * c**3 * c23 * phi, rel=0.01)
+    assert abs(r.fx_n) < 1e-6 * abs(r.fy_n)

@@ -328,6 +328,15 @@ class Vehicle(StrictModel):
     primary_damping_ns_per_m: float = Field(
         4.0e3, ge=0.0, le=1e7, description="Primary suspension vertical damping per wheel, N s/m."
     )
+    tread_conicity: float = Field(
+        0.025,
+        ge=0.0,
+        le=0.2,
+        description=(
+            "Wheel tread conicity (tangent of the cone angle), -; on a rail inclined by the same amount "
+            "(paper: both 1/40) it is the contact angle, which gives the spin creepage sin(gamma) / R."
+        ),
+    )
 
 
 class RollingStudyBase(StrictModel):

@@ -119,8 +119,10 @@ def fastsim_kernel(a_m, b_m, normal_n, mu, xi, eta, phi_per_m, speed_m_per_s, g_
             x = cell_x[j, i]
             # Centres: the first one is half a cell behind the leading edge.
             step = 0.5 * dx if i == 0 else dx
+            # Rigid slip at the middle of the step (midpoint rule: exact for
+            # the spin term, which is linear in x).
             wx = xi - phi_per_m * y
-            wy = eta + phi_per_m * x
+            wy = eta + phi_per_m * (x + 0.5 * step)
             tx = px_prev - wx * step / flex
             ty = py_prev - wy * step / flex
             mag = math.sqrt(tx * tx + ty * ty)

@@ -17,6 +17,16 @@ coefficient is exactly the set value on average, while dynamic fluctuations
 of Fx are free (a constant torque is what the paper applies as a "load
 boundary condition").
 
+Spin: the wheel tread is a cone of conicity 1/40 on a rail inclined by
+1/40 (paper 2.1.1), so the contact plane is tilted by gamma = atan(1/40)
+and the wheel's rotation has a component ``omega sin(gamma)`` about the
+contact normal: spin creepage ``phi = omega sin(gamma) / V`` (about
+sin(gamma)/R = 0.054 /m). Its sign depends on which rail the wheel runs on;
+it is taken positive about +z here (mirroring it mirrors the results across
+the running band, y -> -y). The lateral creep force it causes is reported
+but, as in a straight-track single-wheel model, not fed back into lateral
+dynamics (the track's lateral modes are not excited by it in the kernel).
+
 Sign conventions: z up, x in the rolling direction; the rotation is positive
 rolling forward; Fx is the longitudinal creep force on the wheel (positive
 forward = traction).
@@ -24,6 +34,7 @@ forward = traction).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 from ..schema import Vehicle
@@ -44,6 +55,17 @@ class VehicleParameters:
     primary_damping_ns_per_m: float
     traction_coefficient: float
     gravity_m_per_s2: float = GRAVITY_M_PER_S2
+    tread_conicity: float = 0.0
+
+    @property
+    def sin_contact_angle(self) -> float:
+        """sin(gamma) of the contact angle gamma = atan(conicity) (the rail inclined like the tread)."""
+        return math.sin(math.atan(self.tread_conicity))
+
+    @property
+    def nominal_spin_per_m(self) -> float:
+        """Spin creepage of pure rolling, ``sin(gamma) / R``, 1/m."""
+        return self.sin_contact_angle / self.wheel_radius_m
 
     @property
     def total_mass_kg(self) -> float:
@@ -76,4 +98,5 @@ def vehicle_parameters(vehicle: Vehicle, traction_coefficient: float) -> Vehicle
         primary_stiffness_n_per_m=vehicle.primary_stiffness_n_per_m,
         primary_damping_ns_per_m=vehicle.primary_damping_ns_per_m,
         traction_coefficient=traction_coefficient,
+        tread_conicity=vehicle.tread_conicity,
     )

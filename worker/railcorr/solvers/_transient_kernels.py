@@ -38,7 +38,7 @@ import numpy as np
 from ..contact.fastsim import fastsim_kernel
 
 N_STATE = 18
-N_OUT = 21
+N_OUT = 22
 
 
 @numba.njit(cache=True)
@@ -55,7 +55,7 @@ def _interp_row(table, i, t, vec):
 def step_kernel(
     n_steps, dt,
     omega2, cmodal, diag_damping, x_grid0, h_grid, sz, sx, rz, rx,
-    m_w, m_s, m_long, j_w, radius, k_p, c_p, gravity, torque,
+    m_w, m_s, m_long, j_w, radius, k_p, c_p, gravity, torque, sin_gamma,
     c_h, a1, b1, mu, g_mod, c11, c22, c23, px, py, pz, sxs, sys, cx, cy, carea, release, dens,
     q, qd, state,
     wear_x0, wear_dx, wear_y, work,
@@ -156,6 +156,7 @@ def step_kernel(
         w_r = w_r - r_res * normal  # rail top including the quasi-static part
         # --- creepage: wheel contact point (X' - omega R) minus railhead surface (u_r')
         xi0 = (vx - om * radius - u_rd) / vx
+        spin = om * sin_gamma / vx
         rx_res = (1.0 - t) * rx[i] + t * rx[i + 1]
         rx_slope = (rx[i + 1] - rx[i]) / h_grid
         # d xi / d Fx through the residual (creepage per newton), > 0
@@ -163,6 +164,7 @@ def step_kernel(
         fx_prev = state[17]
         xi = xi0
         fx = 0.0
+        fy = 0.0
         fric = 0.0
         a_m = 0.0
         b_m = 0.0
@@ -176,10 +178,10 @@ def step_kernel(
                 shift = xi0 - rx_res * fx_prev / (dt * vx)
                 lo_f = -mu * normal
                 hi_f = mu * normal
-                f_lo, _, _ = fastsim_kernel(a_m, b_m, normal, mu, shift + gain * lo_f, 0.0, 0.0, vx, g_mod,
+                f_lo, _, _ = fastsim_kernel(a_m, b_m, normal, mu, shift + gain * lo_f, 0.0, spin, vx, g_mod,
                                             c11, c22, c23, px, py, pz, sxs, sys, cx, cy, carea, release, dens)
                 g_lo = lo_f - f_lo
-                f_hi, _, _ = fastsim_kernel(a_m, b_m, normal, mu, shift + gain * hi_f, 0.0, 0.0, vx, g_mod,
+                f_hi, _, _ = fastsim_kernel(a_m, b_m, normal, mu, shift + gain * hi_f, 0.0, spin, vx, g_mod,
                                             c11, c22, c23, px, py, pz, sxs, sys, cx, cy, carea, release, dens)
                 g_hi = hi_f - f_hi
                 side = 0
@@ -189,7 +191,7 @@ def step_kernel(
                         root = 0.5 * (lo_f + hi_f)
                     else:
                         root = hi_f - g_hi * (hi_f - lo_f) / (g_hi - g_lo)
-                    f_r, _, _ = fastsim_kernel(a_m, b_m, normal, mu, shift + gain * root, 0.0, 0.0, vx, g_mod,
+                    f_r, _, _ = fastsim_kernel(a_m, b_m, normal, mu, shift + gain * root, 0.0, spin, vx, g_mod,
                                                c11, c22, c23, px, py, pz, sxs, sys, cx, cy, carea, release, dens)
                     g_r = root - f_r
                     if abs(g_r) <= 1e-9 * (1.0 + mu * normal) or hi_f - lo_f <= 1e-12 * (1.0 + mu * normal):
@@ -207,7 +209,7 @@ def step_kernel(
                             g_hi *= 0.5
                         side = -1
                 xi = shift + gain * root
-            fx, fy, fric = fastsim_kernel(a_m, b_m, normal, mu, xi, 0.0, 0.0, vx, g_mod, c11, c22, c23,
+            fx, fy, fric = fastsim_kernel(a_m, b_m, normal, mu, xi, 0.0, spin, vx, g_mod, c11, c22, c23,
                                           px, py, pz, sxs, sys, cx, cy, carea, release, dens)
             # --- paper Eq. 1: frictional work density at every rail surface point in the patch
             dy = 2.0 * b_m / ny
@@ -311,6 +313,7 @@ def step_kernel(
         out[row, 18] = pot
         out[row, 19] = om
         out[row, 20] = state[15]
+        out[row, 21] = fy
         state[17] = fx
         # --- symplectic Euler update
         for k in range(m):

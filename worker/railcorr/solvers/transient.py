@@ -91,6 +91,7 @@ OUT_COLUMNS = (
     "potential_energy_j",
     "wheel_angular_speed_rad_per_s",
     "speed_constraint_work_j",
+    "lateral_force_n",
 )
 assert len(OUT_COLUMNS) == N_OUT
 
@@ -317,8 +318,13 @@ class TransientResult:
         return {"work_in_j": work_in, "stored_change_j": stored, "dissipated_j": dissipated}
 
 
-def steady_creepage(contact: ContactParameters, normal_n: float, force_n: float, speed_m_per_s: float) -> float:
-    """Creepage xi that gives the longitudinal force ``force_n`` on the wheel in FASTSIM."""
+def steady_creepage(contact: ContactParameters, normal_n: float, force_n: float, speed_m_per_s: float,
+                    nominal_spin_per_m: float = 0.0) -> float:
+    """Creepage xi that gives the longitudinal force ``force_n`` on the wheel in FASTSIM.
+
+    ``nominal_spin_per_m`` is ``sin(gamma) / R``; the spin of a wheel turning
+    at ``omega = V (1 - xi) / R`` is ``omega sin(gamma) / V = (1 - xi)`` times it.
+    """
     if force_n == 0.0:
         return 0.0
     mu = contact.friction_coefficient
@@ -327,7 +333,7 @@ def steady_creepage(contact: ContactParameters, normal_n: float, force_n: float,
     a, b = contact.hertz.semi_axes_m(normal_n)
 
     def residual(xi: float) -> float:
-        r = fastsim(a, b, normal_n, xi, 0.0, 0.0, mu, contact.shear_modulus_pa, contact.poisson_ratio,
+        r = fastsim(a, b, normal_n, xi, 0.0, nominal_spin_per_m * (1.0 - xi), mu, contact.shear_modulus_pa, contact.poisson_ratio,
                     speed_m_per_s, contact.grid_nx, contact.grid_ny)
         return r.fx_n - force_n
 
@@ -372,7 +378,7 @@ def simulate(
     g = vehicle.gravity_m_per_s2
     load = vehicle.static_wheel_load_n
     fx0 = vehicle.driving_torque_n_m / vehicle.wheel_radius_m
-    xi0 = steady_creepage(contact, load, fx0, speed_m_per_s)
+    xi0 = steady_creepage(contact, load, fx0, speed_m_per_s, vehicle.nominal_spin_per_m)
 
     # --- static equilibrium of the reduced track under the static contact forces
     xg = track.x_grid_m
@@ -421,7 +427,7 @@ def simulate(
             track.omega2, track.modal_damping, track.diag_damping, float(xg[0]), h, track.shapes_z, track.shapes_x, residual, residual_x,
             vehicle.wheel_mass_kg, vehicle.sprung_mass_kg, vehicle.total_mass_kg, vehicle.wheel_inertia_kg_m2,
             vehicle.wheel_radius_m, vehicle.primary_stiffness_n_per_m, vehicle.primary_damping_ns_per_m, g,
-            vehicle.driving_torque_n_m,
+            vehicle.driving_torque_n_m, vehicle.sin_contact_angle,
             contact.hertz.c_hertz_n_per_m15, contact.hertz.a_per_load_m, contact.hertz.b_per_load_m,
             contact.friction_coefficient, contact.shear_modulus_pa, c11, c22, c23,
             px, py, pz, sxs, sys_, cx, cy, carea, release, density,
