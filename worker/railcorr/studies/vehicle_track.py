@@ -105,6 +105,7 @@ def simulate_track(study, model_spec, progress: Progress, should_stop: ShouldSto
     xs_all, normal_all = resample_uniform(x_rel, res["normal_force_n"], SAMPLE_M, 0.0, a1)
     _, long_all = resample_uniform(x_rel, res["longitudinal_force_n"], SAMPLE_M, 0.0, a1)
     _, creep_all = resample_uniform(x_rel, res["creepage"], SAMPLE_M, 0.0, a1)
+    _, lateral_all = resample_uniform(x_rel, res["lateral_force_n"], SAMPLE_M, 0.0, a1)
     work_centre = res.frictional_work_j_per_m2[len(grid.y_m) // 2]
     wear_all = wear_depth_m(work_centre, study.wear_coefficient_m2_per_n)
     xw_all = grid.x_m - x0
@@ -114,6 +115,7 @@ def simulate_track(study, model_spec, progress: Progress, should_stop: ShouldSto
     win = xs_all >= a0 - 1e-12
     winw = xw_all >= a0 - 1e-12
     xs, normal, longitudinal, creep = xs_all[win], normal_all[win], long_all[win], creep_all[win]
+    lateral = lateral_all[win]
     xw, wear, diff = xw_all[winw], wear_all[winw], diff_all[winw]
     bp = {
         "normal": bandpass(normal_all, SAMPLE_M)[win],
@@ -150,6 +152,7 @@ def simulate_track(study, model_spec, progress: Progress, should_stop: ShouldSto
         "normal_force_bandpassed_n": bp["normal"],
         "longitudinal_force_bandpassed_n": bp["longitudinal"],
         "creepage": creep,
+        "lateral_force_n": lateral,
     }
     wear_arrays = {
         "x_m": xw,
@@ -180,7 +183,8 @@ def _items(parts: dict[str, Any], suffix: str = "") -> list[ResultItem]:
         ResultItem(f"contact_forces{suffix}", "signals", dict(parts["signals"]),
                    {"axis": "x_m", "columns": sig_cols,
                     "description": "Contact forces on the wheel along the rail from position O (x_m), raw and "
-                                   "20-80 mm band-passed; creepage = (wheel - railhead surface velocity) / V."}),
+                                   "20-80 mm band-passed; creepage = (wheel - railhead surface velocity) / V; "
+                                   "lateral force from the spin of the coned tread (not fed back)."}),
         ResultItem(f"wear{suffix}", "signals", dict(parts["wear"]),
                    {"axis": "x_m", "columns": wear_cols,
                     "description": "Rail wear depth on the running-band centre line (paper Eq. 1), initial "
