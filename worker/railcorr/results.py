@@ -29,8 +29,9 @@ Type-specific layout:
     ``frequency_hz`` (nf,), ``positions_m`` (np,), ``values_m_per_n`` (nf, np)
     = Im(receptance) at each position (paper Eq. 3); ``meta["direction"]``.
 ``modes``
-    ``frequency_hz`` (nm,), ``energy_fractions`` (nm, 4) in the order of
-    ``meta["energy_components"]`` (longitudinal, vertical, lateral, torsion),
+    ``frequency_hz`` (nm,), ``energy_fractions`` (nm, 5) in the order of
+    ``meta["energy_components"]`` (longitudinal, vertical, lateral, torsion,
+    other),
     ``positions_m`` (np,), ``shapes`` (nm, np, 3) mass-normalised railhead
     displacements in x, y, z; ``meta["families"]`` = one label per mode.
 ``signals``
