@@ -387,6 +387,68 @@ def test_archive_search_tags_and_compare_two_runs(page, service, helpers):
     helpers.shot(page, "compare")
 
 
+@pytest.mark.skipif(not (has_study("hammer") and has_study("vehicle_track")), reason="needs the hammer and vehicle-track studies")
+def test_compare_overlays_frfs_and_contact_forces(page, service, helpers):
+    hammer = [
+        service.submit({"kind": "hammer", "model": {"preset": "paper-rig", "constraint": c, "element_length_m": 0.02},
+                        "fmax_hz": 2000, "impact_count": 1, "sample_rate_hz": 8192, "record_duration_s": 0.1})
+        for c in (1, 5)
+    ]
+    rolling = [
+        service.submit({"kind": "vehicle_track", "model": {"preset": "paper-track", "span_count": 8, "coarse_element_length_m": 0.1,
+                        "longitudinal": lon}, "mode_fmax_hz": 1500, "run_length_m": 0.3, "time_step_s": 1e-5})
+        for lon in ("type-I", "type-III")
+    ]
+    for run_id in hammer + rolling:
+        assert service.wait(run_id, timeout_s=180)["status"] == "succeeded"
+    helpers.sign_in(page, service)
+    # FRFs of two rig constraints: magnitude and phase, one trace per run.
+    page.goto(f"{service.base_url}/#/compare?ids={','.join(hammer)}")
+    page.wait_for_selector(".plot[data-kind=compare] .main-svg")
+    page.select_option("#cmp-item", label="frf (frf)")
+    page.wait_for_function("() => document.querySelector('.plot[data-kind=compare]').layout.title.text === 'Receptance magnitude'")
+    for kind in ("compare", "compare-phase"):
+        names = page.evaluate(f"document.querySelector('.plot[data-kind={kind}]').data.map(t => t.name)")
+        assert len(names) == 2 and all(run_id[:8] in name for run_id, name in zip(hammer, names))
+        # The legend says what differs between the runs.
+        assert "constraint = 1" in names[0] and "constraint = 5" in names[1]
+        assert all(n > 10 for n in trace_points(page, f".plot[data-kind={kind}]"))
+    assert "dB re 1 m/N" in page.evaluate("document.querySelector('.plot[data-kind=compare]').layout.yaxis.title.text")
+    helpers.shot(page, "compare-frf")
+    # Longitudinal force of two track constraints.
+    page.goto(f"{service.base_url}/#/compare?ids={','.join(rolling)}")
+    page.wait_for_selector(".plot[data-kind=compare] .main-svg")
+    page.select_option("#cmp-item", label="contact_forces (signals)")
+    page.select_option("#cmp-sub", "longitudinal_force_n")
+    page.wait_for_function("() => document.querySelector('.plot[data-kind=compare]').layout.yaxis.title.text.includes('(N)')")
+    assert all(n > 10 for n in trace_points(page, ".plot[data-kind=compare]"))
+    assert len(page.evaluate("document.querySelector('.plot[data-kind=compare]').data")) == 2
+    helpers.shot(page, "compare-forces")
+
+
+def test_every_dimensional_field_shows_its_unit(page, service, helpers):
+    """A field whose name carries a unit (speed_kmh, fmax_hz, ...) shows it in its label."""
+    helpers.sign_in(page, service)
+    page.goto(service.base_url + "/#/new")
+    unit_suffix = ("_m", "_hz", "_s", "_kmh", "_n", "_pa", "_kg", "_n_per_m", "_ns_per_m", "_kg_per_m3", "_kg_m2", "_m2_per_n")
+    checked = 0
+    for kind in ("modal", "hammer", "vehicle_track", "constraint_comparison"):
+        field(page, "kind").select_option(kind)
+        presets = ["paper-track", "paper-rig"] if field(page, "model.preset").count() else [None]
+        for preset in presets:
+            if preset:
+                field(page, "model.preset").select_option(preset)
+            rows = page.evaluate(
+                """() => [...document.querySelectorAll('.field > input[type=text][data-path]')].map(i => ({
+                    path: i.dataset.path, unit: i.parentElement.querySelector('label .unit')?.textContent || ''}))"""
+            )
+            for row in rows:
+                if row["path"].endswith(unit_suffix):
+                    assert row["unit"].strip().startswith("["), f"{kind}: {row['path']} shows no unit"
+                    checked += 1
+    assert checked > 40
+
+
 def test_narrow_screen_has_no_sideways_scroll(page, service, helpers):
     run_id = service.submit({"kind": "modal", "model": {"preset": "paper-rig", "element_length_m": 0.02}, "fmax_hz": 2000})
     service.wait(run_id)

@@ -14,11 +14,17 @@ export async function render(view, ctx) {
     return;
   }
   const runs = await Promise.all(ids.map((id) => api(`/runs/${encodeURIComponent(id)}`)));
+  // A legend names each run by kind, id and the inputs in which the runs differ.
+  const flat = runs.map((r) => flatten(r.spec || {}));
+  const keys = [...new Set(flat.flatMap((f) => Object.keys(f)))];
+  const differing = keys.filter((k) => new Set(flat.map((f) => JSON.stringify(f[k]))).size > 1).slice(0, 2);
+  const labels = runs.map((r, i) => `${runLabel(r)}${differing.length ? ` · ${differing.map((k) => `${k.split(".").pop()} = ${fmt(flat[i][k], 4) || "—"}`).join(", ")}` : ""}`);
+  const runLabelOf = (r) => labels[runs.indexOf(r)];
   const lists = await Promise.all(runs.map((r) => (r.status === "succeeded" ? api(`/runs/${r.id}/results`) : Promise.resolve([]))));
   // Items present in every run (same name and type) can be overlaid.
   const key = (e) => `${e.name}\u0000${e.type}`;
   const common = lists[0].filter((e) => e.name !== "summary" && COMPARABLE.has(e.type) && lists.every((l) => l.some((o) => key(o) === key(e))));
-  view.append(h("ul.compare-runs", {}, ...runs.map((r, i) => h("li", {}, h("span.swatch", { style: `background:${color(i)}` }), h("a", { href: `#/runs/${r.id}` }, runLabel(r)), ` — ${r.status}`))));
+  view.append(h("ul.compare-runs", {}, ...runs.map((r, i) => h("li", {}, h("span.swatch", { style: `background:${color(i)}` }), h("a", { href: `#/runs/${r.id}` }, runLabelOf(r)), ` — ${r.status}`))));
   if (!common.length) {
     view.append(h("p.muted", {}, "These runs have no result in common that can be overlaid (FRFs, spectra, signals or ODS of the same name). Runs of the same kind can be compared."));
     return;
@@ -60,19 +66,19 @@ export async function render(view, ctx) {
     plot2.hidden = type !== "frf";
     if (type === "frf") {
       const curves = items.map((it) => frfCurves(it, Number(v)));
-      draw(plot, curves.map((c, i) => ({ x: c.x, y: c.mag, type: "scatter", mode: "lines", name: runLabel(runs[i]), line: { color: color(i) } })), {
+      draw(plot, curves.map((c, i) => ({ x: c.x, y: c.mag, type: "scatter", mode: "lines", name: runLabelOf(runs[i]), line: { color: color(i) } })), {
         title: { text: "Receptance magnitude" }, xaxis: { title: { text: "frequency (Hz)" }, type: "log" }, yaxis: { title: { text: "|H| (dB re 1 m/N)" } },
       });
-      draw(plot2, curves.map((c, i) => ({ x: c.x, y: c.phase, type: "scatter", mode: "lines", name: runLabel(runs[i]), line: { color: color(i) } })), {
+      draw(plot2, curves.map((c, i) => ({ x: c.x, y: c.phase, type: "scatter", mode: "lines", name: runLabelOf(runs[i]), line: { color: color(i) } })), {
         title: { text: "Phase" }, xaxis: { title: { text: "frequency (Hz)" }, type: "log" }, yaxis: { title: { text: "phase (°)" }, range: [-180, 180], dtick: 90 },
       });
     } else if (type === "signals") {
       draw(plot, items.map((it, i) => {
         const axis = it.meta?.axis || "x_m";
-        return { x: it.arrays[axis], y: it.arrays[v], type: "scatter", mode: "lines", name: runLabel(runs[i]), line: { color: color(i), width: 1 } };
-      }), { title: { text: nameUnit(v).label }, xaxis: { title: { text: "wheel position along the rail (m)" } }, yaxis: { title: { text: withUnit(v) } } });
+        return { x: it.arrays[axis], y: it.arrays[v], type: "scatter", mode: "lines", name: runLabelOf(runs[i]), line: { color: color(i), width: 1 } };
+      }), { title: { text: nameUnit(v).label.replace(/^./, (c) => c.toUpperCase()) }, xaxis: { title: { text: "wheel position along the rail (m)" } }, yaxis: { title: { text: withUnit(v) } } });
     } else if (type === "spectrum") {
-      draw(plot, items.map((it, i) => ({ x: it.arrays.wavelength_m.map((w) => w * 1000), y: it.arrays[v], type: "scatter", mode: "lines", name: runLabel(runs[i]), line: { color: color(i) } })), {
+      draw(plot, items.map((it, i) => ({ x: it.arrays.wavelength_m.map((w) => w * 1000), y: it.arrays[v], type: "scatter", mode: "lines", name: runLabelOf(runs[i]), line: { color: color(i) } })), {
         title: { text: "Spectrum over wavelength" }, xaxis: { title: { text: "wavelength λ (mm)" } }, yaxis: { title: { text: withUnit(v) } },
       });
     } else if (type === "modes") {
@@ -80,22 +86,31 @@ export async function render(view, ctx) {
       draw(plot, items.map((it, i) => {
         const fam = it.meta?.families || [];
         const f = it.arrays.frequency_hz.filter((_, k) => v === "all" || fam[k] === v);
-        return { x: f.map((_, k) => k + 1), y: f, type: "scatter", mode: "lines+markers", name: runLabel(runs[i]), line: { color: color(i) } };
+        return { x: f.map((_, k) => k + 1), y: f, type: "scatter", mode: "lines+markers", name: runLabelOf(runs[i]), line: { color: color(i) } };
       }), { title: { text: `Mode frequencies${v === "all" ? "" : ` (${v})`}` }, xaxis: { title: { text: "mode number (-)" } }, yaxis: { title: { text: "natural frequency (Hz)" } } });
     } else if (type === "table") {
       const labelOf = (r) => Object.entries(r).filter(([, x]) => typeof x !== "number").map(([, x]) => (typeof x === "object" ? JSON.stringify(x) : x)).join(" ") || "";
       draw(plot, items.map((it, i) => {
         const rows = it.meta?.rows || [];
-        return { x: rows.map((r, k) => labelOf(r) || String(k + 1)), y: rows.map((r) => r[v]), type: "bar", name: runLabel(runs[i]), marker: { color: color(i) } };
-      }), { title: { text: nameUnit(v).label }, barmode: "group", xaxis: { title: { text: "row" }, type: "category" }, yaxis: { title: { text: withUnit(v) } } });
+        return { x: rows.map((r, k) => labelOf(r) || String(k + 1)), y: rows.map((r) => r[v]), type: "bar", name: runLabelOf(runs[i]), marker: { color: color(i) } };
+      }), { title: { text: nameUnit(v).label.replace(/^./, (c) => c.toUpperCase()) }, barmode: "group", xaxis: { title: { text: "row" }, type: "category" }, yaxis: { title: { text: withUnit(v) } } });
     } else if (type === "ods") {
       draw(plot, items.map((it, i) => {
         const k = Object.keys(it.arrays).find((a) => a.startsWith("values"));
-        return { x: it.arrays.positions_m, y: it.arrays[k][Number(v)] || [], type: "scatter", mode: "lines+markers", name: runLabel(runs[i]), line: { color: color(i) } };
+        return { x: it.arrays.positions_m, y: it.arrays[k][Number(v)] || [], type: "scatter", mode: "lines+markers", name: runLabelOf(runs[i]), line: { color: color(i) } };
       }), { title: { text: "ODS" }, xaxis: { title: { text: "position along the rail (m)" } }, yaxis: { title: { text: "Im(receptance) (m/N)" } } });
     }
   }
   itemSel.addEventListener("change", chooseItem);
   sub.addEventListener("change", () => drawIt(itemSel.value.split("\u0000")[1]));
   await chooseItem();
+}
+
+function flatten(value, prefix = "", out = {}) {
+  if (value && typeof value === "object" && !Array.isArray(value)) {
+    for (const [k, v] of Object.entries(value)) flatten(v, prefix ? `${prefix}.${k}` : k, out);
+  } else {
+    out[prefix] = Array.isArray(value) ? JSON.stringify(value) : value;
+  }
+  return out;
 }
