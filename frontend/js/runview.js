@@ -84,3 +84,20 @@ export function annotationEditor(run, onSaved = () => {}, { compact = false } = 
     h("div.field", {}, h("label", { for: notesId }, "Notes"), notes),
     state);
 }
+
+/** The inputs that tell runs apart, in a few words ("paper-rig, constraint 3, x, 2000 Hz"). */
+export function keyParams(run) {
+  const s = run.spec || {};
+  const m = s.model || s.base?.model || {};
+  const parts = [];
+  if (s.kind === "sweep" && s.base) parts.push(`sweep of ${s.base.kind}`);
+  if (m.preset) parts.push(m.preset);
+  if (m.longitudinal !== undefined) parts.push(`longitudinal ${typeof m.longitudinal === "object" ? `${m.longitudinal.stiffness_n_per_m} N/m` : m.longitudinal}`);
+  if (m.constraint !== undefined) parts.push(`constraint ${m.constraint}`);
+  if (Array.isArray(s.constraints)) parts.push(`constraints ${s.constraints.map((c) => (typeof c === "object" ? `${c.stiffness_n_per_m} N/m` : c)).join(" / ")}`);
+  if (s.direction) parts.push(`impact ${s.direction} at position ${s.excitation_position ?? ""}`.trim());
+  if (s.fmax_hz) parts.push(`to ${s.fmax_hz} Hz`);
+  if (s.speed_kmh) parts.push(`${s.speed_kmh} km/h`);
+  if (s.run_length_m) parts.push(`${s.run_length_m} m rolled`);
+  return parts.join(", ");
+}

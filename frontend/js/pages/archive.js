@@ -2,7 +2,7 @@
 // compare.
 import { api } from "../api.js";
 import { h, fmtTime, KIND_LABELS, shortId, fmtDuration } from "../util.js";
-import { statusBadge, annotationEditor } from "../runview.js";
+import { statusBadge, annotationEditor, keyParams } from "../runview.js";
 
 const PAGE = 50;
 
@@ -69,18 +69,6 @@ export async function render(view, ctx) {
     set("param", param.value.trim());
     set("q", text.value.trim());
     return out;
-  }
-  function keyParams(run) {
-    const s = run.spec || {};
-    const m = s.model || {};
-    const parts = [];
-    if (m.preset) parts.push(m.preset);
-    if (m.longitudinal !== undefined) parts.push(`longitudinal ${typeof m.longitudinal === "object" ? `${m.longitudinal.stiffness_n_per_m} N/m` : m.longitudinal}`);
-    if (m.constraint !== undefined) parts.push(`constraint ${m.constraint}`);
-    if (s.direction) parts.push(`dir ${s.direction}`);
-    if (s.fmax_hz) parts.push(`${s.fmax_hz} Hz`);
-    if (s.speed_kmh) parts.push(`${s.speed_kmh} km/h`);
-    return parts.join(", ");
   }
   let loading = 0;
   async function load(append = false) {

@@ -56,7 +56,8 @@ export async function render(view) {
     const answer = await api("/runs", { query });
     tbody.replaceChildren();
     rows.clear();
-    for (const run of [...answer.items].reverse()) upsert(run);
+    // A row keeps the newer of the listed state and one an event brought.
+    for (const run of [...answer.items].reverse()) upsert(isStale(run, runs.get(run.id)) ? runs.get(run.id) : run);
     if (!answer.items.length) tbody.append(h("tr.empty", {}, h("td", { colspan: 7 }, "No runs yet. ", h("a", { href: "#/new" }, "Submit a study."))));
   }
   statusFilter.addEventListener("change", load);
@@ -64,7 +65,11 @@ export async function render(view) {
   const close = subscribe("/events", (run) => {
     tbody.querySelector("tr.empty")?.remove();
     upsert(run);
-  }, (state) => (live.textContent = state === "open" ? "● live" : state));
+  }, (state) => {
+    live.textContent = state === "open" ? "● live" : state;
+    // Read the list again on each (re)connection, for what changed meanwhile.
+    if (state === "open") load().catch(() => {});
+  });
   // Elapsed time of running runs ticks without waiting for an event.
   const timer = setInterval(() => {
     for (const [id, tr] of rows) {

@@ -2,7 +2,7 @@
 // views chosen by the kind of each result item, with every export format.
 import { api, subscribe, tokenUrl } from "../api.js";
 import { h, fmtTime, fmtDuration, KIND_LABELS, shortId, FINAL_STATES } from "../util.js";
-import { statusBadge, progressBar, elapsedText, runActions, annotationEditor, isStale } from "../runview.js";
+import { statusBadge, progressBar, elapsedText, runActions, annotationEditor, isStale, keyParams } from "../runview.js";
 import { renderItem, plotDiv, draw, color, signalGroups } from "../plots.js";
 import { withUnit, nameUnit } from "../util.js";
 
@@ -50,6 +50,7 @@ export async function render(view, ctx) {
     );
     const rows = [
       ["State", run.status + (run.cached ? " (served from the archive)" : "")],
+      ["Inputs", keyParams(run)],
       ["Phase", run.phase || ""],
       ["Created", fmtTime(run.created_at)],
       ["Started", fmtTime(run.started_at)],
@@ -58,6 +59,7 @@ export async function render(view, ctx) {
       ["Solver version", run.solver_version || ""],
       ["Attempts", run.attempts ?? ""],
     ];
+    if (run.cached_from) rows.push(["Computed by", h("a", { href: `#/runs/${run.cached_from}` }, shortId(run.cached_from))]);
     if (run.sweep_id) rows.push(["Sweep", h("a", { href: `#/sweeps/${run.sweep_id}` }, shortId(run.sweep_id))]);
     meta.replaceChildren(h("h2", {}, "Run"), h("dl.kv", {}, ...rows.flatMap(([k, v]) => [h("dt", {}, k), h("dd", { dataset: { key: k.toLowerCase().replace(/ /g, "-") } }, v)])),
       ...(run.error ? [h("div.form-error", { role: "alert" }, `Error: ${run.error}`)] : []));
@@ -152,10 +154,13 @@ export async function render(view, ctx) {
   }
 
   update(run, true);
-  const close = FINAL_STATES.has(run.status) ? () => {} : subscribe(`/runs/${run.id}/events`, (r) => r.id === run.id && update(r));
-  // The run stream ends at a final state; a retry starts a new attempt, so the
-  // team stream picks that up.
-  const closeTeam = subscribe("/events", (r) => r.id === run.id && update(r));
+  // One stream per page: the team's stream carries this run's changes too,
+  // retries included, and a browser allows only a few connections per host.
+  // On every (re)connection the run is read once more: a change made before
+  // the stream was open is not missed.
+  const close = subscribe("/events", (r) => r.id === run.id && update(r), (state) => {
+    if (state === "open") api(`/runs/${run.id}`).then((r) => update(r)).catch(() => {});
+  });
   timer = setInterval(() => {
     if (run.status === "running") {
       const dd = meta.querySelector('dd[data-key="elapsed"]');
@@ -164,7 +169,6 @@ export async function render(view, ctx) {
   }, 1000);
   return () => {
     close();
-    closeTeam();
     clearInterval(timer);
   };
 }
