@@ -427,11 +427,15 @@ function renderSpectrum(card, item, ctx) {
         tableRows.push([nameUnit(col).label, lam * 1000, freq, modeText]);
       }
       if (px.length) traces.push({ x: px, y: py, type: "scatter", mode: "markers+text", name: "dominant peaks", text: pt, textposition: "top right", cliponaxis: false, marker: { symbol: "triangle-down", size: 11, color: "#d62728" } });
+      // The view opens on short pitch corrugation wavelengths (up to 200 mm,
+      // or past the longest peak); Plotly's autoscale button shows it all.
+      const xmax = Math.min(Math.max(...xmm), Math.max(200, 1.5 * Math.max(0, ...px)));
       // Linear PSD: the peaks stand out; a log axis would be ruled by the roll-off of the band-pass filter.
-      const top = Math.max(...item.arrays[col].filter(Number.isFinite));
+      const inView = item.arrays[col].filter((v, j) => Number.isFinite(v) && xmm[j] <= xmax);
+      const top = Math.max(...(inView.length ? inView : item.arrays[col].filter(Number.isFinite)));
       draw(plot, traces, {
         title: { text: nameUnit(col).label.replace(/^./, (c) => c.toUpperCase()) },
-        xaxis: { title: { text: "wavelength λ (mm)" } },
+        xaxis: { title: { text: "wavelength λ (mm)" }, range: [0, xmax] },
         yaxis: { title: { text: withUnit(col) }, range: [0, 1.18 * top], exponentformat: "power" },
         // The corrugation band of interest (20-80 mm) is shaded.
         shapes: [{ type: "rect", xref: "x", yref: "paper", x0: 20, x1: 80, y0: 0, y1: 1, fillcolor: "rgba(255,200,0,0.12)", line: { width: 0 } }],

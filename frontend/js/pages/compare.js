@@ -79,7 +79,7 @@ export async function render(view, ctx) {
       }), { title: { text: nameUnit(v).label.replace(/^./, (c) => c.toUpperCase()) }, xaxis: { title: { text: "wheel position along the rail (m)" } }, yaxis: { title: { text: withUnit(v) } } });
     } else if (type === "spectrum") {
       draw(plot, items.map((it, i) => ({ x: it.arrays.wavelength_m.map((w) => w * 1000), y: it.arrays[v], type: "scatter", mode: "lines", name: runLabelOf(runs[i]), line: { color: color(i) } })), {
-        title: { text: "Spectrum over wavelength" }, xaxis: { title: { text: "wavelength λ (mm)" } }, yaxis: { title: { text: withUnit(v) } },
+        title: { text: "Spectrum over wavelength" }, xaxis: { title: { text: "wavelength λ (mm)" }, range: [0, 200] }, yaxis: { title: { text: withUnit(v) } },
       });
     } else if (type === "modes") {
       // Mode frequencies against their rank: how a constraint moves each family.
