@@ -339,6 +339,19 @@ class Vehicle(StrictModel):
     )
 
 
+def _check_run_length(run_length_m: float, model: TrackModel) -> None:
+    # The wheel must stay on the finely meshed rail (10 mm elements), which
+    # depends on the track's layout; numpy-only code, safe for the backend.
+    from .track_layout import max_run_length_m
+
+    limit = max_run_length_m(model)
+    if run_length_m > limit:
+        raise ValueError(
+            f"run_length_m: must be at most {limit:.2f} m on this track (the finely meshed rail beyond "
+            f"position O) (got {run_length_m:g})"
+        )
+
+
 class RollingStudyBase(StrictModel):
     """Parameters shared by every study in which a wheel rolls over the track."""
 
@@ -354,10 +367,15 @@ class RollingStudyBase(StrictModel):
         1.2, gt=0.05, le=10.0, description="Distance rolled by the wheel from position O, m."
     )
     wear_coefficient_m2_per_n: float = Field(
-        1.0e-9,
+        # The mild regime of the USFD rail wear function, 5.3 ug of rail per J
+        # of frictional work, divided by the steel density (docs/vehicle-track.md).
+        6.75e-13,
         gt=0.0,
-        le=1e-3,
-        description="Wear coefficient k of paper Eq. 1: wear depth per unit frictional work per unit area, m^2/N (= m^3/J).",
+        le=1e-6,
+        description=(
+            "Wear coefficient k of paper Eq. 1: wear depth per unit frictional work per unit area, m^2/N (= m^3/J); "
+            "default from the mild regime of the USFD rail wear function (5.3 ug/J over 7850 kg/m^3)."
+        ),
     )
     time_step_s: float = Field(
         2.0e-6, ge=1e-8, le=1e-4, description="Time step of the transient integration, s."
@@ -393,6 +411,11 @@ class VehicleTrackStudy(RollingStudyBase):
     kind: Literal["vehicle_track"] = Field("vehicle_track", description="Study kind.")
     model: TrackModel = Field(default_factory=TrackModel)
 
+    @model_validator(mode="after")
+    def _run_on_fine_mesh(self) -> "VehicleTrackStudy":
+        _check_run_length(self.run_length_m, self.model)
+        return self
+
 
 class ConstraintComparisonStudy(RollingStudyBase):
     """Step 4 of the methodology: the vehicle-track study under several longitudinal constraints."""
@@ -408,6 +431,11 @@ class ConstraintComparisonStudy(RollingStudyBase):
         max_length=8,
         description="Longitudinal constraints to compare, in the order reported.",
     )
+
+    @model_validator(mode="after")
+    def _run_on_fine_mesh(self) -> "ConstraintComparisonStudy":
+        _check_run_length(self.run_length_m, self.model)
+        return self
 
 
 SingleStudy = Annotated[

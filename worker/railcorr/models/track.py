@@ -49,6 +49,7 @@ from ..fe.sections import rail_54e1_section
 from ..schema import TRACK_POSITION_COUNT, CustomLongitudinalConstraint, TrackModel
 from .common import add_rail, finish_model
 from .mesh import graded_nodes
+from ..track_layout import FINE_MARGIN_M, POSITION_SPACING_M, layout  # noqa: F401 (re-exported)
 
 #: Distance between the three fastening columns, m: the columns span 0.14 m,
 #: i.e. a rail seat (pad) about 0.15-0.18 m long, typical of concrete-sleeper
@@ -58,7 +59,6 @@ COLUMN_SPACING_M = 0.07
 #: equal strips).
 ROW_Y_M = np.array([-0.0525, -0.0175, 0.0175, 0.0525])
 #: Spacing of the ODS read-out positions, m (assumption, see module docstring).
-POSITION_SPACING_M = 0.3
 #: Ballast springs sit this far either side of the sleeper centre line, m
 #: (the middle of each half of a ~0.25-0.3 m wide sleeper base).
 BALLAST_LEVER_M = 0.1
@@ -67,31 +67,9 @@ BALLAST_LEVER_M = 0.1
 SLEEPER_WIDTH_M = 0.25
 SLEEPER_DEPTH_M = 0.2
 #: Margin of the fine zone around O and the last read-out position, m.
-FINE_MARGIN_M = 0.3
 
 TYPE_I = CustomLongitudinalConstraint(stiffness_n_per_m=1.5e3, damping_ns_per_m=0.0)
 TYPE_II = CustomLongitudinalConstraint(stiffness_n_per_m=125e6, damping_ns_per_m=5e3)
-
-
-def layout(spec: TrackModel) -> dict:
-    """Sleeper, origin and read-out positions (m) of a track spec."""
-    length = spec.span_count * spec.sleeper_spacing_m + 2 * spec.rail_overhang_m
-    sleepers = spec.rail_overhang_m + spec.sleeper_spacing_m * np.arange(spec.span_count + 1)
-    n = TRACK_POSITION_COUNT
-    spacing = min(POSITION_SPACING_M, 0.9 * length / (n + 1))
-    target = 0.5 * length - 0.5 * (n + 1) * spacing
-    mids = sleepers[:-1] + 0.5 * spec.sleeper_spacing_m
-    fits = mids[mids + n * spacing <= length - 1e-9]
-    if fits.size:
-        origin = float(fits[np.argmin(np.abs(fits - target))])
-    else:
-        # A track too short for the pattern: start at the first mid-span and
-        # squeeze the positions onto the rest of the rail.
-        origin = float(mids[0])
-        spacing = 0.95 * (length - origin) / n
-    positions = origin + spacing * np.arange(1, n + 1)
-    fine = (max(0.0, origin - FINE_MARGIN_M), min(length, positions[-1] + FINE_MARGIN_M))
-    return dict(length_m=length, sleepers_m=sleepers, origin_m=origin, positions_m=positions, fine_zone_m=fine, position_spacing_m=spacing)
 
 
 def build_track(spec: TrackModel) -> FEModel:
