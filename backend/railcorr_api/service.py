@@ -25,7 +25,7 @@ from sqlalchemy import and_, delete, func, or_, select, update
 from sqlalchemy.orm import Session, selectinload, undefer
 
 import railcorr
-from railcorr.results import ResultItem, StudyResult
+from railcorr.results import ResultItem, StudyResult, scalar_summary
 from railcorr.schema import canonical_study_json
 
 from .models import (
@@ -93,22 +93,6 @@ def flatten_params(spec: Any, prefix: str = "") -> list[tuple[str, str, float | 
     if isinstance(spec, (int, float)):
         return [(path, format(spec, "g") if isinstance(spec, float) else str(spec), float(spec))]
     return [(path, str(spec)[:200], None)]
-
-
-def flat_scalars(summary: Any, prefix: str = "") -> dict[str, float]:
-    """Numeric scalars of a run summary as ``{"a.b": value}`` (the sweep table's columns)."""
-    out: dict[str, float] = {}
-    if not isinstance(summary, dict):
-        return out
-    for key, value in summary.items():
-        name = f"{prefix}{key}"
-        if isinstance(value, bool):
-            continue
-        if isinstance(value, (int, float)):
-            out[name] = float(value)
-        elif isinstance(value, dict):
-            out.update(flat_scalars(value, name + "."))
-    return out
 
 
 # --------------------------------------------------------------------------
@@ -477,7 +461,7 @@ def sweep_to_dict(session: Session, sweep: Sweep, with_points: bool = True) -> d
                 continue
             row: dict[str, Any] = {f"grid.{k}": v for k, v in p.assignment.items()}
             row["run_id"] = r.id
-            row.update(flat_scalars(r.summary or {}))
+            row.update(scalar_summary(r.summary or {}))
             table.append(row)
         out["table"] = table
     return out
@@ -603,7 +587,7 @@ def load_item(session: Session, run: Run, name: str, arrays: list[str] | None = 
     if name == SUMMARY_ITEM:
         if run.status != "succeeded":
             raise NotFound(f"result {name}")
-        return ResultItem(name=SUMMARY_ITEM, type="table", meta={"summary": run.summary or {}, "rows": [flat_scalars(run.summary or {})]})
+        return ResultItem(name=SUMMARY_ITEM, type="table", meta={"summary": run.summary or {}, "rows": [scalar_summary(run.summary or {})]})
     row = session.scalar(
         select(ResultItemRow).where(ResultItemRow.run_id == result_source_id(run), ResultItemRow.name == name)
     )

@@ -108,3 +108,24 @@ def read_item(directory: str | Path, name: str) -> ResultItem:
     with np.load(d / f"{name}.npz", allow_pickle=False) as data:
         arrays = {k: data[k] for k in data.files}
     return ResultItem(name=head["name"], type=head["type"], arrays=arrays, meta=head["meta"])
+
+
+def scalar_summary(summary: Any, prefix: str = "") -> dict[str, float]:
+    """The numeric scalars of a study summary as ``{"a.b": value}``.
+
+    Lists and booleans are skipped; nested dicts give dotted names. This is
+    the row of a sweep's results table, locally and in the service.
+    """
+    out: dict[str, float] = {}
+    if not isinstance(summary, dict):
+        return out
+    for key, value in summary.items():
+        name = f"{prefix}{key}"
+        if isinstance(value, bool):
+            continue
+        if isinstance(value, (int, float)):
+            out[name] = float(value)
+        elif isinstance(value, dict):
+            out.update(scalar_summary(value, name + "."))
+    return out
+

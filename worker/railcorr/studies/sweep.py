@@ -4,22 +4,8 @@ from __future__ import annotations
 
 from typing import Any
 
-from ..results import ResultItem, StudyResult
+from ..results import ResultItem, StudyResult, scalar_summary
 from . import Progress, ShouldStop, check_stop, run_study, scaled
-
-
-def scalar_results(summary: dict[str, Any], prefix: str = "") -> dict[str, float]:
-    """Flatten the numeric scalars of a summary into ``{"a.b": value}`` (lists skipped)."""
-    out: dict[str, float] = {}
-    for key, value in summary.items():
-        name = f"{prefix}{key}"
-        if isinstance(value, bool):
-            continue
-        if isinstance(value, (int, float)):
-            out[name] = float(value)
-        elif isinstance(value, dict):
-            out.update(scalar_results(value, name + "."))
-    return out
 
 
 def run(study: Any, progress: Progress, should_stop: ShouldStop) -> StudyResult:
@@ -29,7 +15,7 @@ def run(study: Any, progress: Progress, should_stop: ShouldStop) -> StudyResult:
         check_stop(should_stop)
         sub = run_study(point, scaled(progress, i / len(points), (i + 1) / len(points)), should_stop)
         row = {f"grid.{k}": v for k, v in assignment.items()}
-        row.update(scalar_results(sub.summary))
+        row.update(scalar_summary(sub.summary))
         rows.append(row)
     table = ResultItem(name="sweep_table", type="table", meta={"rows": rows})
     return StudyResult(summary={"points": rows}, items=[table])
