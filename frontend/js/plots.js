@@ -28,7 +28,13 @@ export function plotDiv(kind, itemName, label) {
 }
 
 export function draw(div, traces, layout) {
-  return window.Plotly.react(div, traces, baseLayout(layout), PLOT_CONFIG);
+  const full = baseLayout(layout);
+  // The legend sits a fixed ~62 px under the x axis, clear of the axis title,
+  // whatever the plot's height (Plotly places legends in plot fractions).
+  const height = div.clientHeight || 380;
+  const area = Math.max(80, height - (full.margin?.t ?? 40) - (full.margin?.b ?? 110));
+  full.legend = { ...full.legend, y: -Math.min(0.8, 62 / area) };
+  return window.Plotly.react(div, traces, full, PLOT_CONFIG);
 }
 
 const SEQ = ["#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b", "#e377c2", "#17becf", "#7f7f7f", "#bcbd22"];
@@ -260,7 +266,7 @@ function renderModes(card, item) {
     draw(plot, traces, {
       title: { text: `Mode ${i + 1}: ${fmt(f[i], 5)} Hz${families[i] ? `, ${families[i]}` : ""}` },
       xaxis: { title: { text: "position along the rail (m)" } },
-      yaxis: { title: { text: "mass-normalised displacement (m/√kg)" } },
+      yaxis: { title: { text: "mode shape (m/√kg)" } },
     });
   };
   f.forEach((freq, i) => {
