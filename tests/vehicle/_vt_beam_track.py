@@ -71,6 +71,8 @@ class BeamTrack:
         return f, phi
 
     def displacement_operator(self, x_m, direction, where="head_top"):
+        # "head_top" (offset h above the neutral axis) or "axis" (offset 0)
+        h = {"head_top": self.h, "axis": 0.0}[where]
         x_m = np.atleast_1d(np.asarray(x_m, dtype=float))
         rows, cols, vals = [], [], []
         for r, x in enumerate(x_m):
@@ -82,7 +84,7 @@ class BeamTrack:
                 dofs = [3 * e + 1, 3 * e + 2, 3 * e + 4, 3 * e + 5]
             elif direction == "x":
                 slope = [(-6 * s + 6 * s**2) / le, 1 - 4 * s + 3 * s**2, (6 * s - 6 * s**2) / le, -2 * s + 3 * s**2]
-                shape = [1 - s, s] + [-self.h * v for v in slope]
+                shape = [1 - s, s] + [-h * v for v in slope]
                 dofs = [3 * e, 3 * e + 3, 3 * e + 1, 3 * e + 2, 3 * e + 4, 3 * e + 5]
             else:
                 raise ValueError(direction)

@@ -38,7 +38,7 @@ import numpy as np
 from ..contact.fastsim import fastsim_kernel
 
 N_STATE = 18
-N_OUT = 22
+N_OUT = 24
 
 
 @numba.njit(cache=True)
@@ -54,7 +54,7 @@ def _interp_row(table, i, t, vec):
 @numba.njit(cache=True)
 def step_kernel(
     n_steps, dt,
-    omega2, cmodal, diag_damping, x_grid0, h_grid, sz, sx, rz, rx,
+    omega2, cmodal, diag_damping, x_grid0, h_grid, sz, sx, sxa, rz, rx,
     m_w, m_s, m_long, j_w, radius, k_p, c_p, gravity, torque, sin_gamma,
     c_h, a1, b1, mu, g_mod, c11, c22, c23, px, py, pz, sxs, sys, cx, cy, carea, release, dens,
     q, qd, state,
@@ -69,7 +69,10 @@ def step_kernel(
     elastic ones; the time-step convergence is shown in docs/vehicle-track.md).
     ``cmodal`` is the full (non-proportional) modal damping matrix Phi^T C Phi
     (1/s); ``diag_damping`` adds a diagonal part (e.g. loss factor as 2 zeta
-    omega). Track modal coordinates are mass-normalised. ``rz`` (ng,) is the
+    omega). Track modal coordinates are mass-normalised. ``sxa`` (ng, m) is
+    the neutral-axis (axial, compression) part of ``sx``; it only splits the
+    modal surface velocity ``sx . qd`` into axial and bending-rotation parts
+    for the output (diagnosis), the dynamics use ``sx``. ``rz`` (ng,) is the
     vertical residual flexibility of the truncated modes at the grid points
     (m/N): a quasi-static spring in series with Hertz, so the normal force
     solves ``N = C_H (d0 - r N)^1.5`` (Newton) with ``d0`` the modal rail
@@ -109,6 +112,7 @@ def step_kernel(
         slope = 0.0
         u_rd = 0.0
         u_r = 0.0
+        u_ad = 0.0
         for k in range(m):
             a_k = (1.0 - t) * sz[i, k] + t * sz[i + 1, k]
             b_k = (1.0 - t) * sx[i, k] + t * sx[i + 1, k]
@@ -119,6 +123,9 @@ def step_kernel(
             slope += (sz[i + 1, k] - sz[i, k]) / h_grid * q[k]
             u_r += b_k * q[k]
             u_rd += b_k * qd[k]
+            # neutral-axis (compression) part of the surface velocity, kept
+            # apart only for the creepage diagnosis (not used in the dynamics)
+            u_ad += ((1.0 - t) * sxa[i, k] + t * sxa[i + 1, k]) * qd[k]
         # --- Hertz normal contact in series with the residual flexibility r of the
         # truncated modes (approach = rail surface above the wheel's lowest point)
         r_res = (1.0 - t) * rz[i] + t * rz[i + 1]
@@ -314,6 +321,8 @@ def step_kernel(
         out[row, 19] = om
         out[row, 20] = state[15]
         out[row, 21] = fy
+        out[row, 22] = u_ad
+        out[row, 23] = u_rd - u_ad
         state[17] = fx
         # --- symplectic Euler update
         for k in range(m):

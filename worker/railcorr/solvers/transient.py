@@ -92,6 +92,8 @@ OUT_COLUMNS = (
     "wheel_angular_speed_rad_per_s",
     "speed_constraint_work_j",
     "lateral_force_n",
+    "rail_axial_x_velocity_m_per_s",
+    "rail_rotation_x_velocity_m_per_s",
 )
 assert len(OUT_COLUMNS) == N_OUT
 
@@ -116,6 +118,16 @@ class TrackReduction:
     info: dict[str, Any] = field(default_factory=dict)
     static_z: np.ndarray | None = None
     static_x: np.ndarray | None = None
+    #: Neutral-axis (axial) part of ``shapes_x`` (ng, m), m/sqrt(kg); the rest,
+    #: ``shapes_x - shapes_x_axial``, is the bending rotation times the head
+    #: offset. Only used to split the creepage for diagnosis; None = unknown.
+    shapes_x_axial: np.ndarray | None = None
+
+    def axial_table(self) -> np.ndarray:
+        """``shapes_x_axial`` or, where unknown, zeros (all surface motion then shows as rotation)."""
+        if self.shapes_x_axial is None:
+            return np.zeros_like(self.shapes_x)
+        return self.shapes_x_axial
 
     @property
     def residual_z(self) -> np.ndarray:
@@ -155,6 +167,7 @@ class TrackReduction:
             dict(self.info),
             self.static_z,
             self.static_x,
+            None if self.shapes_x_axial is None else np.ascontiguousarray(self.shapes_x_axial[:, keep]),
         )
 
     def subset(self, keep: np.ndarray) -> "TrackReduction":
@@ -169,6 +182,7 @@ class TrackReduction:
             dict(self.info),
             self.static_z,
             self.static_x,
+            None if self.shapes_x_axial is None else np.ascontiguousarray(self.shapes_x_axial[:, keep]),
         )
 
 
@@ -207,6 +221,11 @@ def reduction_from_modes(
     phi = np.asarray(shapes, dtype=float)
     dz = displacement_operator(x, "z", where="head_top")
     dx = displacement_operator(x, "x", where="head_top")
+    try:
+        # neutral axis: the axial (compression) part of the surface motion
+        dxa = displacement_operator(x, "x", where="axis")
+    except (ValueError, KeyError, TypeError):
+        dxa = None
     if patch_half_length_m:
         # The filter as a banded operator on the grid (rows summing to 1),
         # applied to the railhead operators before anything else.
@@ -222,10 +241,13 @@ def reduction_from_modes(
                              shape=(count, count))
         dz = filt @ dz
         dx = filt @ dx
+        if dxa is not None:
+            dxa = filt @ dxa
     dz = sp.csr_matrix(dz)
     dx = sp.csr_matrix(dx)
     shapes_z = np.asarray(dz @ phi)
     shapes_x = np.asarray(dx @ phi)
+    shapes_xa = None if dxa is None else np.ascontiguousarray(np.asarray(sp.csr_matrix(dxa) @ phi))
     static_z = static_x = None
     if stiffness_matrix is not None:
         lu = splu(sp.csc_matrix(stiffness_matrix))
@@ -242,7 +264,7 @@ def reduction_from_modes(
     return TrackReduction(x, np.ascontiguousarray(shapes_z), np.ascontiguousarray(shapes_x), omega**2,
                           np.ascontiguousarray(cm), diag,
                           {"grid_step_m": grid_step_m, "patch_half_length_m": patch_half_length_m}, static_z,
-                          static_x)
+                          static_x, shapes_xa)
 
 
 def patch_weights(half_length_m: float, step_m: float) -> np.ndarray:
@@ -424,7 +446,8 @@ def simulate(
         chunk = min(chunk_steps, n_steps - done)
         step_kernel(
             chunk, dt_s,
-            track.omega2, track.modal_damping, track.diag_damping, float(xg[0]), h, track.shapes_z, track.shapes_x, residual, residual_x,
+            track.omega2, track.modal_damping, track.diag_damping, float(xg[0]), h, track.shapes_z, track.shapes_x, track.axial_table(),
+            residual, residual_x,
             vehicle.wheel_mass_kg, vehicle.sprung_mass_kg, vehicle.total_mass_kg, vehicle.wheel_inertia_kg_m2,
             vehicle.wheel_radius_m, vehicle.primary_stiffness_n_per_m, vehicle.primary_damping_ns_per_m, g,
             vehicle.driving_torque_n_m, vehicle.sin_contact_angle,
