@@ -76,3 +76,42 @@ def test_comparison_orders_and_ranks():
     assert res.summary["ranking"][0] == min(rows, key=lambda r: r["longitudinal_force"]["fluctuation_rms_n"])["constraint"]
     assert res.item("comparison").type == "table"
     assert res.item("contact_forces_type-III").type == "signals"
+
+
+def test_diagnosis_block(result):
+    d = result.summary["diagnosis"]
+    creep = d["creepage_fluctuation"]
+    # The split of the creepage is exact (test_vt_transient), so the
+    # projections of the parts on the total add up to 1 (band-pass is linear).
+    assert sum(creep["share"].values()) == pytest.approx(1.0, abs=1e-4)
+    assert creep["total_rms"] > 0.0
+    force = d["longitudinal_force_fluctuation_by_source"]
+    assert force["actual_rms_n"] == pytest.approx(result.summary["longitudinal_force"]["fluctuation_rms_n"], rel=1e-12)
+    # First-order view dFx = Fx_xi dxi + Fx_N dN: the fluctuations are ~1e-3
+    # of the mean, so second-order terms are negligible; what is left is the
+    # creep-force solve's own dynamics within a step. 5 % bound (2 % measured
+    # on the 1.2 m runs).
+    assert force["linear_sum_rms_n"] == pytest.approx(force["actual_rms_n"], rel=0.05)
+
+
+def test_creep_slopes_in_the_linear_limit():
+    # At small traction FASTSIM is in Kalker's linear regime (traction << mu N):
+    # Fx = -G a b C11 xi, and with a b proportional to N^(2/3) (Hertz) the slope at
+    # fixed creepage is dFx/dN = (2/3) Fx / N. FASTSIM's own linear limit and
+    # the slight non-linearity at 1 % traction: 2 % bound.
+    from railcorr.contact import wheel_rail_hertz
+    from railcorr.models.vehicle import vehicle_parameters
+    from railcorr.schema import Vehicle
+    from railcorr.solvers.transient import ContactParameters
+    from railcorr.studies.vehicle_track import creep_sensitivities
+
+    e, nu = 210e9, 0.3
+    g = e / (2 * (1 + nu))
+    contact = ContactParameters(wheel_rail_hertz(0.46), 0.4, g, nu)
+    veh = vehicle_parameters(Vehicle(tread_conicity=0.0), 0.004)
+    s = creep_sensitivities(contact, veh, 140 / 3.6)
+    load = veh.static_wheel_load_n
+    a, b = contact.hertz.semi_axes_m(load)
+    c11 = contact.kalker()[0]
+    assert s["dfx_dxi_n"] == pytest.approx(-g * a * b * c11, rel=0.02)
+    assert s["dfx_dnormal"] == pytest.approx(2.0 / 3.0 * 0.004, rel=0.02)

@@ -256,3 +256,65 @@ def test_moving_load_dynamic_amplification_matches_fryba(contact):
     assert w_ref > 1.1 * load * beta / (2 * k)  # the speed effect being tested: +15 %
     tail = (r["x_m"] > 15.0) & (r["x_m"] < 18.0)
     assert np.mean(-r["rail_z_m"][tail]) == pytest.approx(w_ref, rel=0.01)
+
+
+def test_bending_strain_under_a_moving_load_enters_the_creepage_at_fixed_x(contact):
+    # A load moving steadily at V over a Winkler beam carries its deflection
+    # w(x - V t) along, so the head surface (u = -h w') at a fixed x moves at
+    # -h dw'/dt = V h w''. Under the load w'' = F / (4 beta EI) (Hetenyi), so
+    # the rail surface moves *forward* under the wheel at V h F / (4 beta EI):
+    # the compressed top fibre passes through the contact slower than V.
+    # A free-rolling wheel (no torque) must then turn slower by the same
+    # amount (omega R = V - u_dot, zero creepage), which checks that rail and
+    # wheel velocities enter the creepage in one sign convention. A total
+    # derivative d/dt u(X(t), t) instead of d/dt at fixed x would give 0.
+    # The modes end at 20 kHz, so the curvature lacks the wavenumbers above
+    # the bending wavenumber k_c of 20 kHz: the modal sum of the infinite
+    # beam, w'' = (F / pi) int_0^k_c k^2 / (EI k^4 + k_f) dk, is the
+    # expectation (9 % below the closed form; with modes to 5 kHz, 19 %).
+    from scipy.integrate import quad
+
+    ei, kf, h, fmax = 4.9e6, 1.0e8, 0.08, 20000.0
+    # Light foundation damping (zeta ~ 1 % at the cut-on) only damps the
+    # start-up ringing; its shift of the steady curvature is O(zeta V/V_cr).
+    beam = BeamTrack(length_m=12.0, element_m=0.1, ei=ei, kz_per_m2=kf, cz_per_m2=2e4, cx_per_m2=2e4,
+                     head_offset_m=h)
+    f, phi = beam.modes(fmax)
+    red = reduction_from_modes(f, phi, beam.C, beam.displacement_operator, 4.5, 7.5, 1e-3, stiffness_matrix=beam.K)
+    veh = vehicle_parameters(Vehicle(), 0.0)
+    r = simulate(red, veh, contact, SPEED, 4.9, 1.0, 4e-6)
+    load = veh.static_wheel_load_n
+    beta = (kf / (4 * ei)) ** 0.25
+    mass = 54.77
+    k_c = ((mass * (2 * np.pi * f.max()) ** 2 - kf) / ei) ** 0.25
+    curvature = load / np.pi * quad(lambda k: k**2 / (ei * k**4 + kf), 0.0, k_c)[0]
+    assert curvature < 0.93 * load / (4 * beta * ei)  # the truncation is real and sizeable
+    late = r["x_m"] > 5.6  # 0.7 m after the start: the start-up has decayed
+    rotation = r["rail_rotation_x_velocity_m_per_s"][late]
+    # V / V_cr = 0.04 (quasi-static to (V/V_cr)^2 ~ 0.2 %), the finite mesh
+    # (0.1 m cubic elements, beta le = 0.15) and the finite beam: 2 %.
+    assert rotation.mean() == pytest.approx(SPEED * h * curvature, rel=0.02)
+    # The neutral axis hardly moves (no traction): below 3 % of the surface.
+    assert abs(r["rail_axial_x_velocity_m_per_s"][late].mean()) < 0.03 * rotation.mean()
+    wheel = SPEED - r["wheel_angular_speed_rad_per_s"][late] * veh.wheel_radius_m
+    assert wheel.mean() == pytest.approx(r["rail_surface_x_velocity_m_per_s"][late].mean(), rel=0.01)
+    # ... so the creepage of the free-rolling wheel stays at zero (1 % of h w'').
+    assert abs(r["creepage"][late].mean()) < 0.01 * h * curvature
+
+
+def test_creepage_split_adds_up(discrete_track, contact, vehicle):
+    # The diagnosis splits xi = wheel + rail axial + rail bending rotation +
+    # rail residual; the parts are read from the same kernel quantities as the
+    # creepage, so they must add up. What is left is the tolerance of the
+    # implicit creep-force solve (1e-9 of mu N in force, i.e. ~4e-8 of the
+    # creepage through the residual's gain, measured); bound 1e-6.
+    r = simulate(discrete_track.truncated(3000.0), vehicle, contact, SPEED, 1.8, 0.1, 2e-6)
+    v = SPEED
+    wheel = (v - r["wheel_angular_speed_rad_per_s"] * vehicle.wheel_radius_m) / v
+    surface = r["rail_surface_x_velocity_m_per_s"]
+    axial = r["rail_axial_x_velocity_m_per_s"]
+    rotation = r["rail_rotation_x_velocity_m_per_s"]
+    parts = wheel - axial / v - rotation / v - (surface - axial - rotation) / v
+    assert np.allclose(parts, r["creepage"], rtol=0, atol=1e-6 * np.abs(r["creepage"]).max())
+    # The support at the foot couples compression and bending: both parts move.
+    assert np.abs(axial).max() > 0 and np.abs(rotation).max() > 0

@@ -43,6 +43,101 @@ SHAPE_GRID_M = 1e-3
 PARTICIPATION_FLOOR = 1e-6
 
 
+def creep_sensitivities(contact: ContactParameters, veh, speed_m_per_s: float) -> dict[str, float]:
+    """Slopes of the FASTSIM creep force at the steady operating point (static load, set traction).
+
+    ``dfx_dxi_n`` (N per unit creepage) and ``dfx_dnormal`` (N/N, at fixed
+    creepage: the patch grows as N^(1/3) and the friction bound mu N with it),
+    by central differences of 1e-3 relative size (the force is smooth there:
+    partial slip, |Fx| / mu N = traction / friction < 1).
+    """
+    from ..contact.fastsim import fastsim
+    from ..solvers.transient import steady_creepage
+
+    load = veh.static_wheel_load_n
+    fx0 = veh.driving_torque_n_m / veh.wheel_radius_m
+    xi0 = steady_creepage(contact, load, fx0, speed_m_per_s, veh.nominal_spin_per_m)
+    spin = veh.nominal_spin_per_m * (1.0 - xi0)
+
+    def force(normal: float, xi: float) -> float:
+        a, b = contact.hertz.semi_axes_m(normal)
+        return fastsim(a, b, normal, xi, 0.0, spin, contact.friction_coefficient, contact.shear_modulus_pa,
+                       contact.poisson_ratio, speed_m_per_s, contact.grid_nx, contact.grid_ny).fx_n
+
+    dxi = 1e-3 * abs(xi0)
+    dn = 1e-3 * load
+    return {
+        "steady_creepage": xi0,
+        "dfx_dxi_n": (force(load, xi0 + dxi) - force(load, xi0 - dxi)) / (2 * dxi),
+        "dfx_dnormal": (force(load + dn, xi0) - force(load - dn, xi0)) / (2 * dn),
+    }
+
+
+def creepage_diagnosis(res, x0_m: float, speed_m_per_s: float, radius_m: float, window_m: tuple[float, float],
+                       sens: dict[str, float]) -> dict[str, Any]:
+    """What drives the longitudinal force fluctuation (20-80 mm band) in one run.
+
+    The creepage is split exactly into the parts that make it up,
+    ``xi = wheel + rail_axial + rail_bending_rotation + rail_residual``:
+
+    * ``wheel`` = (V - omega R) / V: the wheel's rotation (its vertical motion
+      has no longitudinal velocity at the contact point below the axle);
+    * ``rail_axial`` = -u_dot / V: the neutral-axis (compression) velocity of
+      the rail at the contact, d/dt at fixed x;
+    * ``rail_bending_rotation`` = -h theta_y_dot / V: the bending rotation
+      times the head offset (for a steady moving load this is -h w'' of the
+      rail under the wheel, its surface bending strain);
+    * ``rail_residual``: the quasi-static part of the truncated modes.
+
+    Each part is band-passed like the forces; ``*_rms`` is its RMS and
+    ``share`` its projection on the total band-passed creepage (the shares
+    sum to 1; a negative share means it cancels part of the others).
+    The force is split to first order,
+    ``dFx = dFx/dxi * xi_bp + dFx/dN * N_bp``; ``linear_sum_rms_n`` against
+    ``actual_rms_n`` tells how well this linear view holds.
+    """
+    x_rel = res["x_m"] - x0_m
+    lo, hi = window_m
+    v = speed_m_per_s
+    surface = res["rail_surface_x_velocity_m_per_s"]
+    axial = res["rail_axial_x_velocity_m_per_s"]
+    rotation = res["rail_rotation_x_velocity_m_per_s"]
+    parts_t = {
+        "wheel": (v - res["wheel_angular_speed_rad_per_s"] * radius_m) / v,
+        "rail_axial": -axial / v,
+        "rail_bending_rotation": -rotation / v,
+        "rail_residual": -(surface - axial - rotation) / v,
+    }
+
+    def band(values: np.ndarray) -> np.ndarray:
+        xs, sig = resample_uniform(x_rel, values, SAMPLE_M, 0.0, hi)
+        return bandpass(sig, SAMPLE_M)[xs >= lo - 1e-12]
+
+    parts = {k: band(val) for k, val in parts_t.items()}
+    total = band(res["creepage"])
+    norm = float(np.dot(total, total)) or 1.0
+    rms = lambda a: float(np.sqrt(np.mean(a**2)))  # noqa: E731
+    creep = {f"{k}_rms": rms(val) for k, val in parts.items()}
+    creep["total_rms"] = rms(total)
+    creep["share"] = {k: float(np.dot(val, total)) / norm for k, val in parts.items()}
+    fx = band(res["longitudinal_force_n"])
+    normal = band(res["normal_force_n"])
+    from_creep = sens["dfx_dxi_n"] * total
+    from_normal = sens["dfx_dnormal"] * normal
+    fnorm = float(np.dot(fx, fx)) or 1.0
+    force = {
+        "actual_rms_n": rms(fx),
+        "from_creepage_rms_n": rms(from_creep),
+        "from_normal_force_rms_n": rms(from_normal),
+        "linear_sum_rms_n": rms(from_creep + from_normal),
+        "share": {"creepage": float(np.dot(from_creep, fx)) / fnorm,
+                  "normal_force": float(np.dot(from_normal, fx)) / fnorm},
+        "dfx_dxi_n": sens["dfx_dxi_n"],
+        "dfx_dnormal": sens["dfx_dnormal"],
+    }
+    return {"creepage_fluctuation": creep, "longitudinal_force_fluctuation_by_source": force}
+
+
 def _constraint_label(constraint: Any) -> str:
     if isinstance(constraint, str):
         return constraint
@@ -137,7 +232,10 @@ def simulate_track(study, model_spec, progress: Progress, should_stop: ShouldSto
     # One Hann segment over the window: bins of v / L in frequency.
     resolution_hz = speed / (xs[-1] - xs[0])
     matches = match_modes(peaks_l, modal.frequency_hz, modal.families, tolerance_hz=resolution_hz)
+    diagnosis = creepage_diagnosis(res, x0, speed, study.vehicle.wheel_radius_m, (a0, a1),
+                                   creep_sensitivities(contact, veh, speed))
     blocks = {
+        "diagnosis": diagnosis,
         "longitudinal_force": {"mean_n": float(np.mean(longitudinal)), "fluctuation_rms_n": rms["longitudinal"],
                                "peaks": peaks_l},
         "normal_force": {"mean_n": float(np.mean(normal)), "fluctuation_rms_n": rms["normal"], "peaks": peaks_n},
@@ -234,7 +332,8 @@ def run_comparison(study, progress: Progress, should_stop: ShouldStop) -> StudyR
         spec = study.model.model_copy(update={"longitudinal": constraint})
         parts = simulate_track(study, spec, scaled(progress, i / count, (i + 1) / count), should_stop)
         blocks = parts["blocks"]
-        results.append({"constraint": label, "longitudinal_force": blocks["longitudinal_force"],
+        results.append({"constraint": label, "diagnosis": blocks["diagnosis"],
+                        "longitudinal_force": blocks["longitudinal_force"],
                         "normal_force": blocks["normal_force"], "wear": blocks["wear"],
                         "mode_matches": parts["matches"]})
         items.extend(_items(parts, f"_{label}"))
