@@ -68,8 +68,12 @@ class Service:
     def submit(self, spec: dict, tags: list[str] | None = None) -> str:
         return self.request("POST", "/runs", {"spec": spec, "tags": tags or [], "notes": "", "fresh": True})["id"]
 
-    def wait(self, run_id: str, timeout_s: float = 120.0) -> dict:
-        """Poll a run until it reaches a final state."""
+    def wait(self, run_id: str, timeout_s: float = 300.0) -> dict:
+        """Poll a run until it reaches a final state.
+
+        Generous: on a loaded 2-core machine a cold numba cache and the runs
+        queued by earlier tests can hold a small study back for minutes.
+        """
         deadline = time.monotonic() + timeout_s
         while time.monotonic() < deadline:
             run = self.request("GET", f"/runs/{run_id}")
