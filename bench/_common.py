@@ -204,9 +204,9 @@ class Report:
         """The baseline time used to normalise (s): the opening one until the report is written."""
         return self.data["machine_baseline_before"].get("baseline_s")
 
-    def normalised(self, seconds: float | None) -> float | None:
-        """A wall time divided by the machine baseline (dimensionless)."""
-        return ratio(seconds, self.baseline_s)
+    def normalised(self, seconds: float | None, digits: int = 3) -> float | None:
+        """A wall time divided by the machine baseline (dimensionless), rounded to ``digits``."""
+        return ratio(seconds, self.baseline_s, digits)
 
     def write(self) -> Path:
         """Time the closing baseline, record the load after, write ``bench/results/<name>.json``."""

@@ -163,7 +163,7 @@ def main() -> int:
         kernel["max_relative_force_difference"] = max(
             c["max_relative_difference_fx_fy_power"] for c in kernel["cases"].values())
         kernel["numba_per_call_normalised"] = report.normalised(
-            max(c["numba_per_call_s"] for c in kernel["cases"].values()))
+            max(c["numba_per_call_s"] for c in kernel["cases"].values()), 9)
     report.data["fastsim_numba_vs_numpy"] = kernel
     print("FASTSIM numba vs NumPy:", kernel, flush=True)
     report.data["goal_met"] = not failed
