@@ -141,9 +141,12 @@ def test_energy_balance(discrete_track, contact, vehicle):
     residual = eb["work_in_j"] - eb["stored_change_j"] - eb["dissipated_j"]
     scale = np.abs(eb["dissipated_j"][-1]) + np.abs(eb["stored_change_j"]).max()
     # Symplectic Euler conserves a modified energy that differs from the true
-    # one by O(omega dt) of the vibration energy (omega dt = 0.05 at 4 kHz);
-    # the measured residual is ~1e-4 of the energies, so 1e-3 is a safe bound.
-    assert np.abs(residual).max() < 1e-3 * scale
+    # one by O(omega dt) of the vibration energy (omega dt = 0.05 at 4 kHz).
+    # The run starts from the quasi-static moving state (modal velocities
+    # V dq/dX, not zero), so that difference shows as an early offset:
+    # measured 1.1e-3 of the energies about 200 steps in, ~1e-4 at the end.
+    assert np.abs(residual).max() < 2e-3 * scale
+    assert np.abs(residual[-1]) < 3e-4 * scale
     # Creep dissipation (-Fx xi V) and FASTSIM's frictional work (sum tau s dA dt)
     # agree to the elastic energy carried through the patch (< 5 %).
     assert r["frictional_work_j"][-1] == pytest.approx(r["contact_dissipation_j"][-1], rel=0.05)
@@ -162,8 +165,11 @@ def test_time_step_convergence(discrete_track, contact, vehicle):
 def test_modal_truncation_convergence(discrete_track, contact, vehicle):
     fmax = (2000.0, 4000.0, 8000.0, 16000.0)
     runs = [simulate(discrete_track.truncated(fm), vehicle, contact, SPEED, 1.8, 0.3, 2e-6) for fm in fmax]
-    normal = np.array([np.std(r["normal_force_n"]) for r in runs])
-    longitudinal = np.array([np.std(r["longitudinal_force_n"]) for r in runs])
+    # As in the studies, the first centimetres (the start from the quasi-static
+    # moving state, whose settling depends on the modes kept) are left out.
+    late = [r["x_m"] >= 1.85 for r in runs]
+    normal = np.array([np.std(r["normal_force_n"][k]) for r, k in zip(runs, late)])
+    longitudinal = np.array([np.std(r["longitudinal_force_n"][k]) for r, k in zip(runs, late)])
     # This Euler-Bernoulli test rail has no shear flexibility, so its high
     # modes keep adding local compliance and head-rotation (u - h w') and the
     # longitudinal force converges slowly (the Timoshenko rail of the real
@@ -318,3 +324,72 @@ def test_creepage_split_adds_up(discrete_track, contact, vehicle):
     assert np.allclose(parts, r["creepage"], rtol=0, atol=1e-6 * np.abs(r["creepage"]).max())
     # The support at the foot couples compression and bending: both parts move.
     assert np.abs(axial).max() > 0 and np.abs(rotation).max() > 0
+
+
+def test_longitudinal_residual_is_read_at_fixed_x(contact, vehicle):
+    # The quasi-static rail surface displacement of a tangential load -Fx at
+    # X(t) is u(x, t) = -R(x, X) Fx with R the static flexibility. The rail
+    # material point under the wheel moves at d/dt u at fixed x = X:
+    # -R(X, X) dFx/dt - V Fx dR(x, X)/dX|x=X, not the total derivative along
+    # the contact (which adds V du/dx and doubles the second term). A rod on
+    # discrete springs with *no* axial mode kept puts all of it in the
+    # residual; R and its partial derivative are computed here from K^-1 with
+    # the same contact-filter weights, independently of the solver's tables.
+    from railcorr.solvers.transient import patch_weights
+
+    a0, step = 0.0072, 1e-3
+    # head and foot on the neutral axis: axial motion uncoupled from bending
+    beam = BeamTrack(length_m=6.0, element_m=0.05, kz_per_m2=1e6, kx_per_m2=1e3, support_spacing_m=0.6,
+                     head_offset_m=0.0, foot_offset_m=0.0)
+    f, phi = beam.modes(3000.0)
+    red = reduction_from_modes(f, phi, beam.C, beam.displacement_operator, 1.5, 4.5, step,
+                               patch_half_length_m=a0, stiffness_matrix=beam.K)
+    axial = np.abs(red.shapes_x).max(axis=0) > 1e-9 * np.abs(red.shapes_x).max()
+    red = red.subset(~axial)
+    r = simulate(red, vehicle, contact, SPEED, 1.8, 0.9, 2e-6)
+    kinv = np.linalg.inv(beam.K)
+    w = patch_weights(a0, step)
+    s = step * (np.arange(len(w)) - len(w) // 2)
+
+    def op(x):
+        return sum(wj * beam.displacement_operator([x + sj], "x").toarray()[0] for wj, sj in zip(w, s))
+
+    fx, x = r["longitudinal_force_n"], r["x_m"]
+    picks = np.linspace(2000, len(x) - 1, 40).astype(int)
+    h = 1e-4
+    expected, old_frame = [], []
+    for n in picks:
+        d = op(x[n])
+        flex = d @ kinv @ d
+        partial = (d @ kinv @ op(x[n] + h) - d @ kinv @ op(x[n] - h)) / (2 * h)
+        rate = (fx[n] - fx[n - 1]) / 2e-6  # the kernel's backward difference
+        expected.append(-flex * rate - SPEED * fx[n] * partial)
+        old_frame.append(-flex * rate - 2 * SPEED * fx[n] * partial)
+    got = r["rail_surface_x_velocity_m_per_s"][picks]
+    expected, old_frame = np.array(expected), np.array(old_frame)
+    rms = lambda a: np.sqrt(np.mean(a**2))  # noqa: E731
+    # Measured 4 %: the solver interpolates the tabulated R(X, X) linearly on
+    # the 1 mm grid, so its slope is constant per cell while the exact one
+    # turns over the 7 mm patch near each support. Bound 10 %; the total
+    # derivative would be off by ~120 %.
+    assert rms(got - expected) < 0.1 * rms(expected)
+    assert rms(old_frame - expected) > 0.5 * rms(expected)
+
+
+def test_start_from_the_moving_state_has_no_creep_jump(contact):
+    # On a uniform Winkler beam a load moving at constant V has an exact
+    # steady state, so a run that starts in it must keep the set traction from
+    # the first step. Starting the rail at rest (modal velocities 0) instead
+    # leaves the steady surface velocity V h w'' (here 2e-4 of creepage, 15 %
+    # of the steady 1.4e-3) to build up after the start: the creep force then
+    # jumped by ~10 % (measured) and took centimetres of rolling to recover.
+    # Now 1.4 % (the part of the beam's response that is not quasi-static at
+    # V / V_cr = 0.04 and the fast modes' ringing); bound 4 %.
+    ei, kf = 4.9e6, 1.0e8
+    beam = BeamTrack(length_m=12.0, element_m=0.1, ei=ei, kz_per_m2=kf, cz_per_m2=2e4, cx_per_m2=2e4)
+    f, phi = beam.modes(20000.0)
+    red = reduction_from_modes(f, phi, beam.C, beam.displacement_operator, 4.5, 7.5, 1e-3, stiffness_matrix=beam.K)
+    veh = vehicle_parameters(Vehicle(), 0.15)
+    r = simulate(red, veh, contact, SPEED, 4.9, 0.3, 4e-6)
+    target = 0.15 * veh.static_wheel_load_n
+    assert np.abs(r["longitudinal_force_n"] / target - 1.0).max() < 0.04

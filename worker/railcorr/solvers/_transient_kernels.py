@@ -79,7 +79,7 @@ def step_kernel(
     displacement minus the wheel's. ``rx`` (ng,) is the longitudinal one: the
     railhead surface then moves by ``-rx Fx`` besides its modal part, so the
     creepage depends on the creep force's rate of change and
-    ``Fx = FASTSIM(xi0 + (rx (Fx - Fx_prev) / dt + V rx' Fx) / V)`` is solved
+    ``Fx = FASTSIM(xi0 + (rx (Fx - Fx_prev) / dt + V rx' Fx / 2) / V)`` is solved
     each step by a bracketed secant (Illinois) iteration.
     """
     m = q.shape[0]
@@ -166,8 +166,13 @@ def step_kernel(
         spin = om * sin_gamma / vx
         rx_res = (1.0 - t) * rx[i] + t * rx[i + 1]
         rx_slope = (rx[i + 1] - rx[i]) / h_grid
+        # The residual displacement of the rail surface, -rx(x, X) Fx, read by
+        # the rail material point under the wheel (d/dt at fixed x, as the
+        # modal part u_rd): -rx dFx/dt - Fx V d rx(x, X)/dX at x = X, and for
+        # the symmetric (reciprocal), patch-smoothed flexibility that partial
+        # derivative is half the slope of the diagonal rx(X, X) tabulated here.
         # d xi / d Fx through the residual (creepage per newton), > 0
-        gain = (rx_res / dt + vx * rx_slope) / vx
+        gain = (rx_res / dt + 0.5 * vx * rx_slope) / vx
         fx_prev = state[17]
         xi = xi0
         fx = 0.0
@@ -284,8 +289,9 @@ def step_kernel(
         state[8] += torque * om * dt
         # moving contact: N V dw/dx of the modal rail, minus the change of the
         # residual spring's energy with position at constant force (N^2 V r'/2)
-        state[9] += (normal * vx * slope - 0.5 * normal * normal * vx * r_slope
-                     - 0.5 * fx * fx * vx * rx_slope) * dt
+        # (the longitudinal residual needs no such term: its velocity is the
+        # material one, so -Fx times it is exactly d/dt of rx Fx^2 / 2)
+        state[9] += (normal * vx * slope - 0.5 * normal * normal * vx * r_slope) * dt
         state[10] += track_power * dt
         state[11] += c_p * (zsd - zwd) ** 2 * dt
         state[12] += -fx * xi * vx * dt
@@ -307,7 +313,7 @@ def step_kernel(
         out[row, 5] = zw
         out[row, 6] = w_r
         out[row, 7] = u_r - rx_res * fx
-        out[row, 8] = u_rd - rx_res * (fx - fx_prev) / dt - vx * rx_slope * fx
+        out[row, 8] = u_rd - rx_res * (fx - fx_prev) / dt - 0.5 * vx * rx_slope * fx
         out[row, 9] = a_m
         out[row, 10] = b_m
         out[row, 11] = state[8]

@@ -415,9 +415,23 @@ def simulate(
         q = (-load * sz0 - fx0 * sx0) / track.omega2
     else:
         q = np.zeros(0)
-    qd = np.zeros(m)
     residual = track.residual_z
     residual_x = track.residual_x
+    # Quasi-static moving-load velocities q' = V dq_static/dX: a deflection
+    # carried along at V (the rail's surface then already moves at the
+    # bending strain times V under the wheel, see vehicle-track.md). Starting
+    # from rest instead (q' = 0) leaves the steady surface velocity to build
+    # up after the start, a creepage jump of order h w'' that the wheel's
+    # rotation takes several centimetres of rolling to absorb.
+    if m:
+        szd0 = (track.shapes_z[i + 1] - track.shapes_z[i]) / h
+        sxd0 = (track.shapes_x[i + 1] - track.shapes_x[i]) / h
+        qd = speed_m_per_s * (-load * szd0 - fx0 * sxd0) / track.omega2
+    else:
+        qd = np.zeros(0)
+    rx_slope0 = (residual_x[i + 1] - residual_x[i]) / h
+    # rail surface velocity at the contact (as the kernel's output column)
+    surface0 = float(sx0 @ qd) - 0.5 * speed_m_per_s * rx_slope0 * fx0
     r0 = (1 - t) * residual[i] + t * residual[i + 1]
     w_r0 = float(sz0 @ q) - r0 * load
     delta0 = contact.hertz.approach_m(load)
@@ -426,7 +440,9 @@ def simulate(
     state[1] = speed_m_per_s
     state[2] = w_r0 - delta0
     state[4] = state[2] + vehicle.static_spring_extension_m
-    state[7] = speed_m_per_s * (1.0 - xi0) / vehicle.wheel_radius_m
+    # the wheel spins so that, with that rail surface velocity, the creepage
+    # is the steady one of the set traction
+    state[7] = (speed_m_per_s * (1.0 - xi0) - surface0) / vehicle.wheel_radius_m
     state[16] = load
     state[17] = fx0
     c11, c22, c23 = contact.kalker()
