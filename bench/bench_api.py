@@ -14,6 +14,20 @@ PostgreSQL + Redis when they run on 127.0.0.1) this script
    worker and reports jobs per minute from the first submission to the last
    success.
 
+Baselines measured in the same run:
+
+* request latency: ``GET /api/health`` (no database work) over the same
+  client and connection; every latency is also given as p50 / health p50,
+  so the figure is the cost of the work behind the endpoint in units of the
+  bare HTTP round trip (comparable across machines);
+* queue: the same ``JOBS`` studies run in-process, back to back, with
+  :func:`railcorr.studies.run_study` in one warm Python process (no HTTP, no
+  broker, no archive); ``queue_overhead_ratio`` = queue elapsed time /
+  in-process elapsed time (1 would be a free queue). The queue figure
+  includes the submissions over HTTP, the worker storing results in the
+  archive, and the 0.2 s polling granularity of this client;
+* machine: the machine baseline of ``bench/_common.py``, for normalised times.
+
 Writes ``bench/results/api.json``. Run: ``.venv/bin/python bench/bench_api.py``.
 """
 
@@ -33,6 +47,9 @@ import uuid
 from pathlib import Path
 
 import httpx
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _common import Report, ratio, run_child  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 BIN = Path(sys.executable).parent
@@ -123,7 +140,9 @@ def bench(backend: str) -> dict:
         frf = results["frf"]
         assert c.get("/api/runs", params={"limit": 1}).json()["total"] >= RUNS
 
+        health = timed(lambda: c.get("/api/health").raise_for_status())
         out = {
+            "health": health,
             "backend": "SQLite + filesystem transport" if backend == "sqlite" else "PostgreSQL + Redis",
             "runs_in_archive": RUNS + 1,
             "insert_1000_runs_s": round(fill_s, 3),
@@ -137,6 +156,12 @@ def bench(backend: str) -> dict:
             "get_frf_npy": timed(lambda: c.get(f"/api/runs/{hammer}/results/frf",
                                                params={"format": "npy", "array": "receptance_m_per_n"}).raise_for_status()),
             "get_run": timed(lambda: c.get(f"/api/runs/{hammer}").raise_for_status()),
+        }
+        # Latency in units of the bare round trip (p50 over p50 of /api/health).
+        out["latency_ratio_to_health_p50"] = {
+            key: ratio(out[key]["p50_ms"], health["p50_ms"], 2)
+            for key in ("list_runs_page_of_50", "list_1000_runs_in_2_pages_of_500", "list_runs_filtered_by_param",
+                        "get_frf_json", "get_frf_npy", "get_run")
         }
         started = time.perf_counter()
         ids = [c.post("/api/runs", json={"spec": SMALL_MODAL, "fresh": True}).json()["id"] for _ in range(JOBS)]
@@ -162,6 +187,21 @@ def bench(backend: str) -> dict:
 
             redis.Redis(host="127.0.0.1", port=6379, db=14).flushdb()
         shutil.rmtree(tmp, ignore_errors=True)
+
+
+# The queue's baseline: the same studies in one warm process, back to back.
+IN_PROCESS = r"""
+import json, sys, time
+from railcorr.schema import parse_study
+from railcorr.studies import run_study
+spec, jobs = json.loads(sys.argv[1]), int(sys.argv[2])
+run_study(parse_study(spec))  # warm-up, untimed
+t0 = time.perf_counter()
+for _ in range(jobs):
+    run_study(parse_study(spec))
+elapsed = time.perf_counter() - t0
+print(json.dumps({"jobs": jobs, "elapsed_s": round(elapsed, 3), "jobs_per_minute": round(60.0 * jobs / elapsed, 1)}))
+"""
 
 
 def _ok(c: httpx.Client) -> bool:
@@ -205,22 +245,24 @@ def _pg_up() -> bool:
 
 
 def main() -> int:
-    import platform
-
-    # The load average says whether other work shared the CPUs while measuring.
-    report = {"machine": {"cpus": len(os.sched_getaffinity(0)), "python": platform.python_version(),
-                          "load_average_1min_at_start": round(os.getloadavg()[0], 2)},
-              "embedded": bench("sqlite")}
-    print(json.dumps(report["embedded"], indent=2), flush=True)
-    if _pg_up():
-        report["team"] = bench("postgres")
-        print(json.dumps(report["team"], indent=2), flush=True)
-    report["machine"]["load_average_1min_at_end"] = round(os.getloadavg()[0], 2)
-    out = ROOT / "bench" / "results" / "api.json"
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps(report, indent=2))
-    print(f"wrote {out}")
-    return 0
+    report = Report("api", "latency of listing 1,000 runs and fetching an FRF; jobs per minute through the queue")
+    in_process = run_child(IN_PROCESS, json.dumps(SMALL_MODAL), str(JOBS))
+    report.data["in_process"] = {"study": SMALL_MODAL, **in_process}
+    print("in-process:", in_process, flush=True)
+    failed = "error" in in_process
+    backends = [("embedded", "sqlite")] + ([("team", "postgres")] if _pg_up() else [])
+    for key, backend in backends:
+        out = bench(backend)
+        queue = out["queue"]
+        queue["in_process_elapsed_s"] = in_process.get("elapsed_s")
+        queue["queue_overhead_ratio"] = ratio(queue["elapsed_s"], in_process.get("elapsed_s"), 2)
+        queue["normalised_elapsed"] = report.normalised(queue["elapsed_s"])
+        failed |= queue["succeeded"] != JOBS
+        report.data[key] = out
+        print(json.dumps(out, indent=2), flush=True)
+    report.data["goal_met"] = not failed
+    report.write()
+    return 1 if failed else 0
 
 
 if __name__ == "__main__":
