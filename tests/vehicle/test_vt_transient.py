@@ -393,3 +393,29 @@ def test_start_from_the_moving_state_has_no_creep_jump(contact):
     r = simulate(red, veh, contact, SPEED, 4.9, 0.3, 4e-6)
     target = 0.15 * veh.static_wheel_load_n
     assert np.abs(r["longitudinal_force_n"] / target - 1.0).max() < 0.04
+
+
+def test_cross_residual_restores_the_bending_strain_of_truncated_modes(contact):
+    # The surface strain h w'' under a moving wheel is carried by short bending
+    # waves, so a modal sum to 2 kHz misses ~30 % of it (see the test above
+    # for the law). The cross residual R_xz (vertical force -> surface
+    # longitudinal motion of the truncated modes) puts it back: the rail
+    # surface velocity at the contact must be V h F / (4 beta EI) (Hetenyi)
+    # whatever the truncation. What is left is the FE mesh: cubic elements
+    # of 0.05 m give the point-load curvature 2 % low (1 % at 0.025 m, 4 % at
+    # 0.1 m, measured: first order in the element length); bound 3 %.
+    ei, kf, h = 4.9e6, 1.0e8, 0.08
+    beam = BeamTrack(length_m=12.0, element_m=0.05, ei=ei, kz_per_m2=kf, cz_per_m2=2e4, cx_per_m2=2e4,
+                     head_offset_m=h)
+    f, phi = beam.modes(2000.0)
+    veh = vehicle_parameters(Vehicle(), 0.0)
+    load = veh.static_wheel_load_n
+    closed_form = SPEED * h * load / (4 * (kf / (4 * ei)) ** 0.25 * ei)
+    means = []
+    for stiffness in (beam.K, None):
+        red = reduction_from_modes(f, phi, beam.C, beam.displacement_operator, 4.5, 7.5, 1e-3, stiffness_matrix=stiffness)
+        r = simulate(red, veh, contact, SPEED, 4.9, 1.0, 4e-6)
+        late = r["x_m"] > 5.6
+        means.append(r["rail_surface_x_velocity_m_per_s"][late].mean())
+    assert means[0] == pytest.approx(closed_form, rel=0.03)
+    assert means[1] < 0.8 * closed_form  # without the residual: the truncation shows

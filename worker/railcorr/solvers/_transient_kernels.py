@@ -54,7 +54,7 @@ def _interp_row(table, i, t, vec):
 @numba.njit(cache=True)
 def step_kernel(
     n_steps, dt,
-    omega2, cmodal, diag_damping, x_grid0, h_grid, sz, sx, sxa, rz, rx,
+    omega2, cmodal, diag_damping, x_grid0, h_grid, sz, sx, sxa, rz, rx, rxz, rxzd,
     m_w, m_s, m_long, j_w, radius, k_p, c_p, gravity, torque, sin_gamma,
     c_h, a1, b1, mu, g_mod, c11, c22, c23, px, py, pz, sxs, sys, cx, cy, carea, release, dens,
     q, qd, state,
@@ -80,7 +80,12 @@ def step_kernel(
     railhead surface then moves by ``-rx Fx`` besides its modal part, so the
     creepage depends on the creep force's rate of change and
     ``Fx = FASTSIM(xi0 + (rx (Fx - Fx_prev) / dt + V rx' Fx / 2) / V)`` is solved
-    each step by a bracketed secant (Illinois) iteration.
+    each step by a bracketed secant (Illinois) iteration. ``rxz`` (ng,) and
+    ``rxzd`` (ng,) are the cross residual R_xz(X, X) (m/N) and its derivative
+    with respect to the load position at a fixed rail point (1/N): the
+    truncated modes' share of the surface's longitudinal motion under the
+    vertical force (the bending strain h w'' under the wheel) and,
+    reciprocally, of the vertical rail motion under Fx (previous step's Fx).
     """
     m = q.shape[0]
     ng = sz.shape[0]
@@ -130,6 +135,11 @@ def step_kernel(
         # truncated modes (approach = rail surface above the wheel's lowest point)
         r_res = (1.0 - t) * rz[i] + t * rz[i + 1]
         r_slope = (rz[i + 1] - rz[i]) / h_grid
+        rxz_res = (1.0 - t) * rxz[i] + t * rxz[i + 1]
+        rxzd_res = (1.0 - t) * rxzd[i] + t * rxzd[i + 1]
+        normal_prev = state[16]
+        # the rail top lowered by the truncated modes' response to -Fx (explicit)
+        w_r -= rxz_res * state[17]
         d0 = w_r - zw
         normal = 0.0
         delta = 0.0
@@ -162,7 +172,10 @@ def step_kernel(
         state[16] = normal
         w_r = w_r - r_res * normal  # rail top including the quasi-static part
         # --- creepage: wheel contact point (X' - omega R) minus railhead surface (u_r')
-        xi0 = (vx - om * radius - u_rd) / vx
+        # ... plus the truncated modes' share of the surface velocity under the
+        # moving vertical force, d/dt at fixed x of -R_xz(x, X) N
+        u_cross_d = -(rxz_res * (normal - normal_prev) / dt + vx * normal * rxzd_res)
+        xi0 = (vx - om * radius - u_rd - u_cross_d) / vx
         spin = om * sin_gamma / vx
         rx_res = (1.0 - t) * rx[i] + t * rx[i + 1]
         rx_slope = (rx[i + 1] - rx[i]) / h_grid
@@ -291,7 +304,8 @@ def step_kernel(
         # residual spring's energy with position at constant force (N^2 V r'/2)
         # (the longitudinal residual needs no such term: its velocity is the
         # material one, so -Fx times it is exactly d/dt of rx Fx^2 / 2)
-        state[9] += (normal * vx * slope - 0.5 * normal * normal * vx * r_slope) * dt
+        state[9] += (normal * vx * slope - 0.5 * normal * normal * vx * r_slope
+                     - normal * fx * vx * rxzd_res) * dt
         state[10] += track_power * dt
         state[11] += c_p * (zsd - zwd) ** 2 * dt
         state[12] += -fx * xi * vx * dt
@@ -300,7 +314,7 @@ def step_kernel(
         pot = m_w * gravity * zw + m_s * gravity * zs + 0.5 * k_p * (zs - zw) ** 2
         if normal > 0.0:
             pot += 0.4 * c_h * delta ** 2.5 + 0.5 * r_res * normal * normal
-        pot += 0.5 * rx_res * fx * fx
+        pot += 0.5 * rx_res * fx * fx + rxz_res * normal * fx
         for k in range(m):
             kin += 0.5 * qd[k] * qd[k]
             pot += 0.5 * omega2[k] * q[k] * q[k]
@@ -312,8 +326,8 @@ def step_kernel(
         out[row, 4] = xi
         out[row, 5] = zw
         out[row, 6] = w_r
-        out[row, 7] = u_r - rx_res * fx
-        out[row, 8] = u_rd - rx_res * (fx - fx_prev) / dt - 0.5 * vx * rx_slope * fx
+        out[row, 7] = u_r - rx_res * fx - rxz_res * normal
+        out[row, 8] = u_rd - rx_res * (fx - fx_prev) / dt - 0.5 * vx * rx_slope * fx + u_cross_d
         out[row, 9] = a_m
         out[row, 10] = b_m
         out[row, 11] = state[8]

@@ -122,6 +122,12 @@ class TrackReduction:
     #: ``shapes_x - shapes_x_axial``, is the bending rotation times the head
     #: offset. Only used to split the creepage for diagnosis; None = unknown.
     shapes_x_axial: np.ndarray | None = None
+    #: Full static cross flexibilities along the grid (with ``stiffness_matrix``),
+    #: m/N and 1/N: ``static_xz`` = R_xz(X, X), the railhead surface's
+    #: longitudinal displacement per unit vertical force at the same point, and
+    #: ``static_xz_d2`` = dR_xz(x, X)/dX at x = X (the load moved, the point kept).
+    static_xz: np.ndarray | None = None
+    static_xz_d2: np.ndarray | None = None
 
     def axial_table(self) -> np.ndarray:
         """``shapes_x_axial`` or, where unknown, zeros (all surface motion then shows as rotation)."""
@@ -146,6 +152,26 @@ class TrackReduction:
         modal = (self.shapes_x**2 / self.omega2).sum(axis=1) if self.mode_count else 0.0
         return np.ascontiguousarray(np.maximum(self.static_x - modal, 0.0))
 
+    def _slope_z(self) -> np.ndarray:
+        # d/dX of the vertical shape tables (central differences on the grid)
+        return np.gradient(self.shapes_z, self.x_grid_m, axis=0) if len(self.x_grid_m) > 2 else 0 * self.shapes_z
+
+    @property
+    def residual_xz(self) -> np.ndarray:
+        """Cross (vertical force -> surface longitudinal) residual flexibility R_xz(X, X), m/N; may be < 0."""
+        if self.static_xz is None:
+            return np.zeros(len(self.x_grid_m))
+        modal = (self.shapes_x * self.shapes_z / self.omega2).sum(axis=1) if self.mode_count else 0.0
+        return np.ascontiguousarray(self.static_xz - modal)
+
+    @property
+    def residual_xz_d2(self) -> np.ndarray:
+        """dR_xz(x, X)/dX at x = X of the truncated modes, 1/N (surface strain rate per load moved)."""
+        if self.static_xz_d2 is None:
+            return np.zeros(len(self.x_grid_m))
+        modal = (self.shapes_x * self._slope_z() / self.omega2).sum(axis=1) if self.mode_count else 0.0
+        return np.ascontiguousarray(self.static_xz_d2 - modal)
+
     @property
     def mode_count(self) -> int:
         return int(self.omega2.shape[0])
@@ -168,6 +194,8 @@ class TrackReduction:
             self.static_z,
             self.static_x,
             None if self.shapes_x_axial is None else np.ascontiguousarray(self.shapes_x_axial[:, keep]),
+            self.static_xz,
+            self.static_xz_d2,
         )
 
     def subset(self, keep: np.ndarray) -> "TrackReduction":
@@ -183,6 +211,8 @@ class TrackReduction:
             self.static_z,
             self.static_x,
             None if self.shapes_x_axial is None else np.ascontiguousarray(self.shapes_x_axial[:, keep]),
+            self.static_xz,
+            self.static_xz_d2,
         )
 
 
@@ -248,13 +278,20 @@ def reduction_from_modes(
     shapes_z = np.asarray(dz @ phi)
     shapes_x = np.asarray(dx @ phi)
     shapes_xa = None if dxa is None else np.ascontiguousarray(np.asarray(sp.csr_matrix(dxa) @ phi))
-    static_z = static_x = None
+    static_z = static_x = static_xz = static_xz_d2 = None
     if stiffness_matrix is not None:
         lu = splu(sp.csc_matrix(stiffness_matrix))
         sol = lu.solve(np.asarray(dz.T.todense()))
         static_z = np.asarray(dz.multiply(sol.T).sum(axis=1)).ravel()
         sol = lu.solve(np.asarray(dx.T.todense()))
         static_x = np.asarray(dx.multiply(sol.T).sum(axis=1)).ravel()
+        # Cross terms with the same solves (K symmetric: R_xz(x, X) = d_x(x)
+        # K^-1 d_z(X)^T); the X-derivative uses the z operator differentiated
+        # along the grid like the shape tables (np.gradient).
+        dz_dense = np.asarray(dz.todense())
+        static_xz = np.einsum("ij,ji->i", dz_dense, sol)
+        static_xz_d2 = np.einsum("ij,ji->i", np.gradient(dz_dense, x, axis=0), sol)
+        del dz_dense
     if damping_matrix is None:
         cm = np.zeros((phi.shape[1], phi.shape[1]))
     else:
@@ -264,7 +301,7 @@ def reduction_from_modes(
     return TrackReduction(x, np.ascontiguousarray(shapes_z), np.ascontiguousarray(shapes_x), omega**2,
                           np.ascontiguousarray(cm), diag,
                           {"grid_step_m": grid_step_m, "patch_half_length_m": patch_half_length_m}, static_z,
-                          static_x, shapes_xa)
+                          static_x, shapes_xa, static_xz, static_xz_d2)
 
 
 def patch_weights(half_length_m: float, step_m: float) -> np.ndarray:
@@ -430,10 +467,14 @@ def simulate(
     else:
         qd = np.zeros(0)
     rx_slope0 = (residual_x[i + 1] - residual_x[i]) / h
+    residual_xz = track.residual_xz
+    residual_xz_d2 = track.residual_xz_d2
+    rxz0 = (1 - t) * residual_xz[i] + t * residual_xz[i + 1]
+    rxzd0 = (1 - t) * residual_xz_d2[i] + t * residual_xz_d2[i + 1]
     # rail surface velocity at the contact (as the kernel's output column)
-    surface0 = float(sx0 @ qd) - 0.5 * speed_m_per_s * rx_slope0 * fx0
+    surface0 = float(sx0 @ qd) - 0.5 * speed_m_per_s * rx_slope0 * fx0 - speed_m_per_s * load * rxzd0
     r0 = (1 - t) * residual[i] + t * residual[i + 1]
-    w_r0 = float(sz0 @ q) - r0 * load
+    w_r0 = float(sz0 @ q) - r0 * load - rxz0 * fx0
     delta0 = contact.hertz.approach_m(load)
     state = np.zeros(N_STATE)
     state[0] = x_start_m
@@ -463,7 +504,7 @@ def simulate(
         step_kernel(
             chunk, dt_s,
             track.omega2, track.modal_damping, track.diag_damping, float(xg[0]), h, track.shapes_z, track.shapes_x, track.axial_table(),
-            residual, residual_x,
+            residual, residual_x, residual_xz, residual_xz_d2,
             vehicle.wheel_mass_kg, vehicle.sprung_mass_kg, vehicle.total_mass_kg, vehicle.wheel_inertia_kg_m2,
             vehicle.wheel_radius_m, vehicle.primary_stiffness_n_per_m, vehicle.primary_damping_ns_per_m, g,
             vehicle.driving_torque_n_m, vehicle.sin_contact_angle,
