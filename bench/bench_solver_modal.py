@@ -35,6 +35,8 @@ CASES = {
     # name: (model spec, fmax Hz, goal s or None, run the single-shift baseline)
     "track-type-II-2kHz": ({"preset": "paper-track", "longitudinal": "type-II"}, 2000.0, 10.0, True),
     "track-degraded-2kHz": ({"preset": "paper-track", "longitudinal": "degraded"}, 2000.0, 10.0, True),
+    # The schema's limit for the track: twice the modes, where slicing pays off.
+    "track-degraded-5kHz": ({"preset": "paper-track", "longitudinal": "degraded"}, 5000.0, None, True),
     "rig-type-1-10kHz": ({"preset": "paper-rig", "constraint": 1}, 10000.0, None, False),
     "rig-type-3-10kHz": ({"preset": "paper-rig", "constraint": 3}, 10000.0, None, False),
 }

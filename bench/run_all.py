@@ -63,6 +63,8 @@ def summary(benchmarks: dict) -> dict:
         "goal_met": {name: data.get("goal_met") for name, data in benchmarks.items()},
         "machine_baseline_s": {name: get(name, "machine_baseline_before", "baseline_s") for name in benchmarks},
         "modal_speedup_vs_single_shift_eigsh": get("solver_modal", "cases", "track-type-II-2kHz", "speedup_vs_single_shift"),
+        "modal_speedup_vs_single_shift_eigsh_5kHz": get(
+            "solver_modal", "cases", "track-degraded-5kHz", "speedup_vs_single_shift"),
         "modal_max_relative_frequency_difference": get(
             "solver_modal", "cases", "track-type-II-2kHz", "single_shift_eigsh", "max_relative_frequency_difference"),
         "hammer_direct_to_modal_per_line": get("solver_hammer", "frf_path_vs_direct", "ratio_direct_to_modal_per_line"),
