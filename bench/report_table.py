@@ -28,12 +28,12 @@ def main() -> int:
               f"| {r['load_average_before']['1min']} / {r['load_average_after']['1min']} |")
     print()
     if "solver_modal" in b:
-        print("| modal case | dofs | modes | build + solve (s) | goal | met | norm. | single-shift eigsh (s) | speed-up | "
+        print("| modal case | dofs | modes | solve (s) | build + solve (s) | goal | met | norm. | single-shift eigsh (s) | speed-up | "
               "speed-up incl. Sturm count | max rel. freq. diff |")
-        print("|---|---|---|---|---|---|---|---|---|---|---|")
+        print("|---|---|---|---|---|---|---|---|---|---|---|---|")
         for name, r in b["solver_modal"]["cases"].items():
             p = r.get("single_shift_eigsh", {})
-            print(f"| {name} | {r.get('dof_count')} | {r.get('mode_count')} | {r.get('total_s')} | {r.get('goal_s', '-')} | "
+            print(f"| {name} | {r.get('dof_count')} | {r.get('mode_count')} | {r.get('modal_s')} | {r.get('total_s')} | {r.get('goal_s', '-')} | "
                   f"{r.get('meets_goal', '-')} | {r.get('normalised_total')} | {p.get('modal_s', '-')} | "
                   f"{r.get('speedup_vs_single_shift', '-')} | {r.get('speedup_vs_single_shift_with_sturm_count', '-')} | "
                   f"{fmt_e(p.get('max_relative_frequency_difference'))} |")
