@@ -521,5 +521,6 @@ def simulate(
     columns = {name: out[:, k].copy() for k, name in enumerate(OUT_COLUMNS)}
     rx0 = (1 - t) * residual_x[i] + t * residual_x[i + 1]
     initial = {"creepage": xi0, "approach_m": delta0, "rail_z_m": w_r0, "static_load_n": load,
-               "residual_flexibility_m_per_n": float(r0), "residual_flexibility_x_m_per_n": float(rx0)}
+               "residual_flexibility_m_per_n": float(r0), "residual_flexibility_x_m_per_n": float(rx0),
+               "rail_surface_x_velocity_m_per_s": surface0}
     return TransientResult(columns, wear_grid, work, initial, n_steps, dt_s)
