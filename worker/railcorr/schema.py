@@ -318,7 +318,14 @@ class Vehicle(StrictModel):
     wheel_radius_m: float = Field(0.46, ge=0.2, le=0.7, description="Wheel rolling radius, m (paper: 0.46 m).")
     wheel_mass_kg: float = Field(900.0, gt=10.0, le=5000.0, description="Unsprung mass per wheel (half wheelset), kg.")
     wheel_rotational_inertia_kg_m2: float = Field(
-        80.0, gt=0.0, le=1000.0, description="Polar moment of inertia of the half wheelset about the axle, kg m^2."
+        80.0,
+        gt=0.0,
+        le=1000.0,
+        description=(
+            "Polar moment of inertia of the half wheelset about the axle, kg m^2 (a plain passenger wheelset, "
+            "Manchester benchmark: 112 kg m^2, i.e. 56 per half; the default 80 allows for a driven axle's gear "
+            "and motor share; docs/vehicle-track.md)."
+        ),
     )
     bogie_mass_kg: float = Field(1550.0, ge=0.0, le=20000.0, description="Bogie mass carried by the wheel, kg.")
     car_body_mass_kg: float = Field(8000.0, ge=0.0, le=50000.0, description="Car body mass carried by the wheel, kg.")
