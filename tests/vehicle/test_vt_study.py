@@ -39,6 +39,12 @@ def test_summary_keys_and_physics(result):
         assert peak["frequency_hz"] == pytest.approx((140 / 3.6) / (peak["wavelength_mm"] / 1e3), rel=1e-12)
     for match in s["mode_matches"]:
         assert match["family"] == "longitudinal"
+    # The start: the steady creepage of 0.15 Q (negative = the wheel turns
+    # faster than it rolls: traction) and a rail surface moving forward under
+    # the wheel (the sagging rail's compressed top fibre, V h w'' > 0).
+    start = s["start_state"]
+    assert -2e-3 < start["creepage"] < 0.0
+    assert start["rail_surface_x_velocity_m_per_s"] > 0.0
 
 
 def test_items_layout(result):

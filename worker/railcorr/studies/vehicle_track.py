@@ -316,6 +316,9 @@ def run(study, progress: Progress, should_stop: ShouldStop) -> StudyResult:
     summary["mode_matches"] = parts["matches"]
     summary["modes_kept"] = track.info.get("modes_kept")
     summary["steps"] = parts["transient"].steps
+    # the quasi-static moving state the run starts from (creepage, approach,
+    # rail top, residual flexibilities, rail surface velocity V h w'' etc.), SI
+    summary["start_state"] = {k: float(v) for k, v in parts["transient"].initial.items()}
     summary["simulated_m"] = study.run_length_m
     return StudyResult(summary=summary, items=items)
 
