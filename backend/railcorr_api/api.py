@@ -112,15 +112,8 @@ def create_app(settings: Settings | None = None, enqueue: Callable[[str, int], N
 
     # ------------------------------------------------------------------ deps
     def get_session() -> Iterator[Session]:
-        session = factory()
-        try:
+        with db.session_scope(url) as session:
             yield session
-            session.commit()
-        except BaseException:
-            session.rollback()
-            raise
-        finally:
-            session.close()
 
     # scope="function": the commit happens before the response is sent, so a
     # client's next request always sees its previous change.

@@ -182,21 +182,7 @@ class TrackReduction:
 
     def truncated(self, fmax_hz: float) -> "TrackReduction":
         """The same reduction keeping only the modes up to ``fmax_hz``."""
-        keep = self.frequency_hz <= fmax_hz
-        return TrackReduction(
-            self.x_grid_m,
-            np.ascontiguousarray(self.shapes_z[:, keep]),
-            np.ascontiguousarray(self.shapes_x[:, keep]),
-            self.omega2[keep].copy(),
-            np.ascontiguousarray(self.modal_damping[np.ix_(keep, keep)]),
-            self.diag_damping[keep].copy(),
-            dict(self.info),
-            self.static_z,
-            self.static_x,
-            None if self.shapes_x_axial is None else np.ascontiguousarray(self.shapes_x_axial[:, keep]),
-            self.static_xz,
-            self.static_xz_d2,
-        )
+        return self.subset(self.frequency_hz <= fmax_hz)
 
     def subset(self, keep: np.ndarray) -> "TrackReduction":
         """The same reduction with only the modes where ``keep`` is True."""
