@@ -62,6 +62,9 @@ class RailSeatResult:
     fine_dx_m: float
     section_edge_m: float
     length_m: float
+    x_stations_m: np.ndarray | None = None  # station x (m)
+    head_u_m: np.ndarray | None = None  # axial displacement of the head-crown node per station, m
+    foot_u_m: np.ndarray | None = None  # axial displacement of the foot-bottom centre node per station, m
 
 
 def graded_stations(length_m: float, fine_dx_m: float, coarse_dx_m: float, fine_half_width_m: float) -> np.ndarray:
@@ -123,13 +126,19 @@ def rigid_column_stiffness(
     poisson_ratio: float = 0.3,
     force_n: float = 1.0e3,
     fix_whole_section: bool = False,
+    column_points: int | None = None,
 ) -> RailSeatResult:
     """Equivalent stiffness (N/m) of a longitudinally fixed foot column (model in the module docstring).
 
     ``fix_whole_section=True`` fixes ``u`` on every node of the column
     station instead (plane-section constraint, the beam's assumption): the
     solid must then reproduce the beam's ``u_end`` and the stiffness is
-    infinite up to round-off (a check of the model).
+    infinite up to round-off (a check of the model). ``column_points=n``
+    fixes only the ``n`` foot-bottom nodes of the column station nearest to
+    ``n`` equally spaced lateral positions (the paper's fastening has 4
+    spring rows across the foot, paper sec. 2.1 / Fig. 3c) instead of the
+    whole line: point supports, whose stiffness falls without bound as the
+    mesh is refined.
     """
     section = polygon_quads(load_profile(profile)["points_yz_m"], section_edge_m)
     x = graded_stations(length_m, fine_dx_m, coarse_dx_m, fine_half_width_m)
@@ -141,12 +150,17 @@ def rigid_column_stiffness(
     bottom_section = mesh.node_sets["foot_bottom_layer_0"]
     centre = bottom_section[np.argmin(np.abs(section.nodes_yz_m[bottom_section, 0]))]
     centre_line = centre + ns * np.arange(len(x))
+    column = mesh.node_sets[f"foot_bottom_layer_{column_layer}"]
+    if column_points is not None:
+        yc = mesh.nodes_xyz_m[column, 1]
+        targets = yc.min() + (np.arange(column_points) + 0.5) / column_points * (yc.max() - yc.min())
+        column = column[np.unique([np.argmin(np.abs(yc - t)) for t in targets])]
     fixed = np.unique(
         np.concatenate(
             [
                 mesh.dofs(foot, 2),
                 mesh.dofs(centre_line, 1),
-                mesh.dofs(np.arange(ns) + column_layer * ns if fix_whole_section else mesh.node_sets[f"foot_bottom_layer_{column_layer}"], 0),
+                mesh.dofs(np.arange(ns) + column_layer * ns if fix_whole_section else column, 0),
             ]
         )
     )
@@ -171,4 +185,7 @@ def rigid_column_stiffness(
         fine_dx_m=fine_dx_m,
         section_edge_m=section_edge_m,
         length_m=length_m,
+        x_stations_m=x,
+        head_u_m=u[mesh.dofs(mesh.node_sets["head_top"].reshape(len(x), -1)[:, 0], 0)],
+        foot_u_m=u[mesh.dofs(centre_line, 0)],
     )
