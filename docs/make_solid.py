@@ -1,6 +1,7 @@
 """Figures and numbers of docs/solid.md: the "rigid" foot column of a solid 54E1 rail seat.
 
-Run: ``.venv/bin/python docs/make_solid.py`` (about 5-10 min on 2 cores).
+Run: ``.venv/bin/python docs/make_solid.py`` (about 5 min on 2 cores);
+``--rig`` instead prints the free rig-rail modes, solid against beam (about 5 min).
 Writes docs/img/solid_*.png and prints the table of docs/solid.md.
 """
 
@@ -18,8 +19,12 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from railcorr.fe.sections import load_profile  # noqa: E402
-from railcorr.fe.solid_mesh import polygon_quads  # noqa: E402
+import scipy.linalg as sla  # noqa: E402
+import scipy.sparse.linalg as spla  # noqa: E402
+
+from railcorr.fe.assembly import Material, Structure  # noqa: E402
+from railcorr.fe.sections import load_profile, rig_rail_section  # noqa: E402
+from railcorr.fe.solid_mesh import extrude, polygon_quads  # noqa: E402
 from railcorr.models.rail_seat import rigid_column_stiffness  # noqa: E402
 
 IMG = Path(__file__).parent / "img"
@@ -102,5 +107,50 @@ def main():
     fig.savefig(IMG / "solid_column_stiffness.png", dpi=150)
 
 
+# Free 1.6 m rig rail, solid against beam (``--rig``; about 5 min, 164k dofs).
+def rig_modes(edge_m=3e-3, dx_m=10e-3, length_m=1.6, count=60):
+    """Lowest ``count`` free modes (Hz) and x, y, z kinetic-energy fractions of the solid rig rail."""
+    t = time.time()
+    sec = polygon_quads(load_profile("rig_rail")["points_yz_m"], edge_m)
+    mesh = extrude(sec, np.linspace(0, length_m, int(round(length_m / dx_m)) + 1))
+    K, M = mesh.assemble(210e9, 0.3, 7850.0)
+    shift = -(2 * np.pi * 10.0) ** 2  # below the rigid-body modes: K - s M is SPD
+    vals, vecs = spla.eigsh(K, k=count, M=M, sigma=shift, which="LM")
+    f = np.sqrt(np.clip(vals, 0, None)) / (2 * np.pi)
+    mv = M @ vecs
+    e = vecs * mv
+    frac = np.array([e[c::3].sum(0) for c in range(3)]) / e.sum(0)
+    keep = f > 1.0
+    print("solid rig rail:", mesh.dof_count, "dofs", round(time.time() - t), "s")
+    return f[keep], frac[:, keep]
+
+def rig_beam_modes(length_m=1.6, n=160):
+    s = Structure()
+    x = np.linspace(0, length_m, n + 1)
+    nodes = s.add_nodes(np.column_stack([x, 0 * x, 0 * x]))
+    s.add_beams(nodes[:-1], nodes[1:], rig_rail_section(), Material(210e9, 0.3, 7850.0))
+    K, M, _, free = s.assemble()
+    v, vec = sla.eigh(K.toarray(), M.toarray())
+    f = np.sqrt(np.clip(v, 0, None)) / (2 * np.pi)
+    e = vec * (M @ vec)
+    loc = free % 6
+    frac = np.array([e[loc == c].sum(0) for c in range(6)]) / e.sum(0)
+    keep = f > 1.0
+    return f[keep], frac[:, keep]
+
+
+
+def rig_comparison():
+    fs, qs = rig_modes()
+    fb, qb = rig_beam_modes()
+    for name, c in (("longitudinal", 0), ("vertical", 2)):
+        print(name, "solid", np.round(fs[qs[c] > 0.6][:8]), "beam", np.round(fb[qb[c] > 0.6][:8]))
+
+
 if __name__ == "__main__":
-    main()
+    import sys
+
+    if "--rig" in sys.argv:
+        rig_comparison()
+    else:
+        main()
