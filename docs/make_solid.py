@@ -95,7 +95,7 @@ def main():
     sel = [(kw, r) for kw, r in results if kw["section_edge_m"] == 8e-3 and kw["length_m"] == 0.6 and "poisson_ratio" not in kw and "column_points" not in kw]
     pts4 = [(kw, r) for kw, r in results if kw.get("column_points") == 4 and kw["section_edge_m"] == 5e-3]
     fig, ax = plt.subplots(figsize=(5, 3.5))
-    ax.semilogx([kw["fine_dx_m"] * 1e3 for kw, _ in sel], [r.column_stiffness_n_per_m / 1e6 for _, r in sel], "o-", label="solid, one foot column")
+    ax.semilogx([kw["fine_dx_m"] * 1e3 for kw, _ in sel], [r.column_stiffness_n_per_m / 1e6 for _, r in sel], "o-", label="solid, whole foot line (8 mm section)")
     ax.semilogx([kw["fine_dx_m"] * 1e3 for kw, _ in pts4], [r.column_stiffness_n_per_m / 1e6 for _, r in pts4], "s-", label="solid, 4 foot nodes (5 mm section)")
     ax.axhline(PAPER_N_PER_M / 1e6, color="r", ls="--", label="paper's equivalent spring (100 MN/m)")
     ax.set_xlabel("element length along x at the column (mm)")
