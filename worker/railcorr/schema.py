@@ -137,7 +137,8 @@ class TrackModel(StrictModel):
         le=1e12,
         description=(
             "Equivalent longitudinal stiffness per fastening of a 'rigidly' fixed foot column in beam "
-            "fidelity (the local compliance of foot and web; paper section 3 uses 100 MN/m), N/m."
+            "fidelity (the local compliance of foot and web; paper section 3 uses 100 MN/m; a solid "
+            "rail-seat model gives 2-7 GN/m, docs/solid.md), N/m."
         ),
     )
     sleeper_mass_kg: float = Field(
