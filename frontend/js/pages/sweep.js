@@ -83,13 +83,20 @@ export async function render(view, ctx) {
   ySel.addEventListener("change", drawChart);
   await load();
   let pending = null;
-  const close = subscribe("/events", (run) => {
-    if (run.sweep_id !== id || pending) return;
+  const reloadSoon = () => {
+    if (pending) return;
     pending = setTimeout(() => {
       pending = null;
       load().catch(() => {});
     }, 500);
-  });
+  };
+  // Re-read when the stream (re)opens: points that finished between the
+  // first load and the connection send no event of their own.
+  const close = subscribe(
+    "/events",
+    (run) => run.sweep_id === id && reloadSoon(),
+    (state) => state === "open" && reloadSoon(),
+  );
   return () => {
     close();
     clearTimeout(pending);
