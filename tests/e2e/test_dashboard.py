@@ -224,18 +224,22 @@ def test_hammer_test_from_form_frf_ods_and_download(page, service, helpers):
     assert info.value.suggested_filename.endswith(".csv")
 
 
+def fill_small_rolling_study(page):
+    """A rolling study of seconds: a short track, coarse elements, few modes, a short roll."""
+    field(page, "model.span_count").fill("8")
+    field(page, "model.coarse_element_length_m").fill("0.1")
+    field(page, "mode_fmax_hz").fill("1500")
+    field(page, "run_length_m").fill("0.3")
+    field(page, "time_step_s").fill("1e-5")
+
+
 @pytest.mark.skipif(not has_study("vehicle_track"), reason="the vehicle-track study (railcorr.studies.vehicle_track) is not in the solver yet")
 def test_vehicle_track_study_from_form_signals_and_spectrum(page, service, helpers):
     helpers.sign_in(page, service)
     page.goto(service.base_url + "/#/new")
     field(page, "kind").select_option("vehicle_track")
-    # Small: a short track, coarse elements, few modes, a short roll.
-    field(page, "model.span_count").fill("8")
     field(page, "model.element_length_m").fill("0.01")
-    field(page, "model.coarse_element_length_m").fill("0.1")
-    field(page, "mode_fmax_hz").fill("1500")
-    field(page, "run_length_m").fill("0.3")
-    field(page, "time_step_s").fill("1e-5")
+    fill_small_rolling_study(page)
     submit_form(page)
     wait_succeeded(page, timeout_ms=180_000)
     page.wait_for_selector(".plot[data-kind=signals] .main-svg")
@@ -265,11 +269,7 @@ def test_constraint_comparison_from_form_bars_and_overlay(page, service, helpers
     field(page, "constraints.1.__select").select_option("type-III")
     field(page, "constraints.2.__select").select_option("__custom__")
     field(page, "constraints.2.stiffness_n_per_m").fill("1e7")
-    field(page, "model.span_count").fill("8")
-    field(page, "model.coarse_element_length_m").fill("0.1")
-    field(page, "mode_fmax_hz").fill("1500")
-    field(page, "run_length_m").fill("0.3")
-    field(page, "time_step_s").fill("1e-5")
+    fill_small_rolling_study(page)
     submit_form(page)
     wait_succeeded(page, timeout_ms=180_000)
     page.wait_for_selector(".plot[data-kind=bars] .main-svg")
