@@ -15,6 +15,8 @@ every worker and in the API process) requeues it or fails it with a reason.
 
 from __future__ import annotations
 
+import os
+
 from celery import Celery
 
 from railcorr_api.settings import Settings, get_settings
@@ -25,6 +27,8 @@ RUN_TASK = "railcorr.run"
 def make_app(settings: Settings | None = None) -> Celery:
     """A Celery app for ``settings`` (default: from the environment)."""
     settings = settings or get_settings()
+    # the solver's disk cache of modal reductions (railcorr.cache) lives in the data folder
+    os.environ.setdefault("RAILCORR_CACHE_DIR", str((settings.data_dir / "modal-cache").resolve()))
     app = Celery("railcorr", broker=settings.broker_url, include=["railcorr_worker.tasks"])
     app.conf.update(
         broker_transport_options=settings.broker_transport_options,
