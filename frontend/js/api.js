@@ -1,28 +1,26 @@
 // Thin client of the public REST API (docs/api-contract.md).
-// The token lives in sessionStorage: it survives a reload of the tab but not
-// the closing of the browser, which is what a shared lab machine needs.
+//
+// Sign-in is a session cookie (POST /api/session with the API token): the
+// server sets an HttpOnly, SameSite=Strict cookie, so every tab and every
+// deep link of this browser is signed in, the page's scripts never hold the
+// token afterwards, and downloads and event streams (same origin) carry the
+// cookie without a token in any URL.
+//
+// Until a server offers /api/session (older deployments answer 404), the
+// token is kept for this tab only (sessionStorage) and sent as a Bearer
+// header, and in the URL of what cannot send headers. This fallback goes
+// once every deployment has the session routes.
 
 const TOKEN_KEY = "railcorr.token";
+let legacyToken = sessionStorage.getItem(TOKEN_KEY); // only for a server without /api/session
 
 export class ApiError extends Error {
   /** status: HTTP status; detail: the server's "detail" (string or list of {field, message}). */
   constructor(status, detail) {
-    super(typeof detail === "string" ? detail : `HTTP ${status}`);
+    super(typeof detail === "string" ? detail : Array.isArray(detail) ? detail.map((d) => `${d.field}: ${d.message}`).join("; ") : `HTTP ${status}`);
     this.status = status;
     this.detail = detail;
   }
-}
-
-export function getToken() {
-  return sessionStorage.getItem(TOKEN_KEY);
-}
-
-export function setToken(token) {
-  sessionStorage.setItem(TOKEN_KEY, token);
-}
-
-export function clearToken() {
-  sessionStorage.removeItem(TOKEN_KEY);
 }
 
 // Called when any request answers 401, so the app can send the user back to
@@ -32,8 +30,7 @@ export function setUnauthorizedHandler(fn) {
   onUnauthorized = fn;
 }
 
-/** JSON request to /api/...; throws ApiError on a non-2xx answer. */
-export async function api(path, { method = "GET", body, query, token } = {}) {
+async function request(path, { method = "GET", body, query, token, raw = false } = {}) {
   const url = new URL(`/api${path}`, location.origin);
   if (query) {
     for (const [key, value] of Object.entries(query)) {
@@ -41,16 +38,17 @@ export async function api(path, { method = "GET", body, query, token } = {}) {
       for (const v of Array.isArray(value) ? value : [value]) url.searchParams.append(key, v);
     }
   }
-  const headers = { Accept: "application/json" };
-  const bearer = token ?? getToken();
+  const headers = { Accept: raw ? "*/*" : "application/json" };
+  const bearer = token ?? legacyToken;
   if (bearer) headers.Authorization = `Bearer ${bearer}`;
   if (body !== undefined) headers["Content-Type"] = "application/json";
   let response;
   try {
-    response = await fetch(url, { method, headers, body: body === undefined ? undefined : JSON.stringify(body) });
+    response = await fetch(url, { method, headers, credentials: "same-origin", body: body === undefined ? undefined : JSON.stringify(body) });
   } catch (err) {
     throw new ApiError(0, `the server cannot be reached (${err.message})`);
   }
+  if (raw && response.ok) return response;
   const text = await response.text();
   let data = null;
   if (text) {
@@ -62,17 +60,68 @@ export async function api(path, { method = "GET", body, query, token } = {}) {
   }
   if (!response.ok) {
     const detail = data && typeof data === "object" && "detail" in data ? data.detail : data || response.statusText;
-    if (response.status === 401 && token === undefined) onUnauthorized(detail);
+    if (response.status === 401 && token === undefined && !path.startsWith("/session")) onUnauthorized(detail);
     throw new ApiError(response.status, detail);
   }
   return data;
 }
 
-/** URL with ?token= for what cannot send headers (EventSource, download links). */
-export function tokenUrl(path, query = {}) {
+/** JSON request to /api/...; throws ApiError on a non-2xx answer. */
+export function api(path, options = {}) {
+  return request(path, options);
+}
+
+/** The raw Response of a GET (binary downloads such as .npy); throws ApiError on a non-2xx answer. */
+export function apiRaw(path, options = {}) {
+  return request(path, { ...options, raw: true });
+}
+
+/** Sign in with an API token: {user, team}. Throws ApiError (401: wrong token). */
+export async function signIn(token) {
+  try {
+    return await request("/session", { method: "POST", body: { token }, token: "" });
+  } catch (err) {
+    if (err.status !== 404 && err.status !== 405) throw err;
+    const me = await request("/me", { token });
+    legacyToken = token;
+    sessionStorage.setItem(TOKEN_KEY, token);
+    return me;
+  }
+}
+
+/** The signed-in user ({user, team}) or null. */
+export async function currentSession() {
+  try {
+    return await request("/session", { token: legacyToken || "" });
+  } catch (err) {
+    if (err.status === 401) return null;
+    if (err.status === 404 || err.status === 405) {
+      if (!legacyToken) return null;
+      try {
+        return await request("/me");
+      } catch {
+        return null;
+      }
+    }
+    throw err;
+  }
+}
+
+export async function signOut() {
+  legacyToken = null;
+  sessionStorage.removeItem(TOKEN_KEY); // left by older versions of this page
+  try {
+    await request("/session", { method: "DELETE", token: "" });
+  } catch {
+    /* already signed out */
+  }
+}
+
+/** Same-origin URL of an API route (download links, event streams): the cookie authenticates it. */
+export function apiUrl(path, query = {}) {
   const url = new URL(`/api${path}`, location.origin);
-  for (const [key, value] of Object.entries(query)) url.searchParams.set(key, value);
-  url.searchParams.set("token", getToken() || "");
+  for (const [key, value] of Object.entries(query)) if (value !== undefined && value !== null) url.searchParams.set(key, value);
+  if (legacyToken) url.searchParams.set("token", legacyToken); // old servers only: see the top of this file
   return url.pathname + url.search;
 }
 
@@ -82,7 +131,7 @@ export function tokenUrl(path, query = {}) {
  * after a network error, so nothing else is needed for "live without reload".
  */
 export function subscribe(path, onRun, onStateChange = () => {}) {
-  const source = new EventSource(tokenUrl(path));
+  const source = new EventSource(apiUrl(path), { withCredentials: true });
   source.addEventListener("run", (event) => {
     try {
       onRun(JSON.parse(event.data));

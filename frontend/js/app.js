@@ -1,7 +1,8 @@
 // The dashboard shell: a hash router over the pages, the signed-in user, and
-// the redirect to sign-in when the server refuses the token.
+// the redirect to sign-in (and back to the page asked for) when there is no
+// session or the server ends it.
 
-import { api, clearToken, getToken, setUnauthorizedHandler } from "./api.js";
+import { currentSession, signOut, setUnauthorizedHandler } from "./api.js";
 import { h } from "./util.js";
 import * as login from "./pages/login.js";
 import * as newStudy from "./pages/new-study.js";
@@ -16,6 +17,8 @@ const nav = document.getElementById("nav");
 const who = document.getElementById("who");
 let cleanup = null;
 let loginMessage = "";
+/** The signed-in {user, team}, or null; read once from GET /api/session at start. */
+let me = null;
 
 const ROUTES = [
   [/^\/login$/, login, "login"],
@@ -37,19 +40,26 @@ export function go(path) {
   location.hash = `#${path}`;
 }
 
+/** The current route with its query ("/runs/3f2a91c0?x=1"), for the return after sign-in. */
+function here() {
+  return location.hash.replace(/^#/, "") || "/queue";
+}
+
+function toLogin() {
+  const { path } = parseHash();
+  if (path === "/login") return go(here());
+  go(`/login?next=${encodeURIComponent(here())}`);
+}
+
 setUnauthorizedHandler((detail) => {
-  clearToken();
-  loginMessage = `The server refused your token (${typeof detail === "string" ? detail : "invalid or expired token"}). Sign in again.`;
-  go("/login");
+  me = null;
+  loginMessage = `The server ended your session (${typeof detail === "string" ? detail : "invalid or expired token"}). Sign in again.`;
+  toLogin();
 });
 
-async function showUser() {
-  try {
-    const me = await api("/me");
-    document.getElementById("who-name").textContent = `${me.user} · team ${me.team}`;
-  } catch {
-    /* a 401 is handled by the redirect */
-  }
+function showUser(session) {
+  me = session;
+  document.getElementById("who-name").textContent = me ? `${me.user} · team ${me.team}` : "";
 }
 
 async function route() {
@@ -62,8 +72,9 @@ async function route() {
     cleanup = null;
   }
   const { path, query } = parseHash();
-  const signedIn = Boolean(getToken());
-  if (!signedIn && path !== "/login") return go("/login");
+  const signedIn = Boolean(me);
+  if (!signedIn && path !== "/login") return toLogin();
+  if (signedIn && path === "/login" && query.get("next")) return go(login.safeNext(query.get("next")));
   nav.hidden = !signedIn;
   who.hidden = !signedIn;
   const match = ROUTES.map(([re, page, tab]) => [path.match(re), page, tab]).find(([m]) => m);
@@ -87,12 +98,17 @@ async function route() {
   }
 }
 
-document.getElementById("sign-out").addEventListener("click", () => {
-  clearToken();
+document.getElementById("sign-out").addEventListener("click", async () => {
+  await signOut();
+  me = null;
   loginMessage = "You are signed out.";
   go("/login");
 });
 
 window.addEventListener("hashchange", route);
-if (getToken()) showUser();
-route();
+currentSession()
+  .catch(() => null)
+  .then((session) => {
+    showUser(session);
+    route();
+  });

@@ -6,8 +6,42 @@
 // tests read their .data).
 
 import { h, fmt, nameUnit, withUnit, isComplex, newId } from "./util.js";
+import { shapeViewer, frequencyPicker, rigSupports, findPeaks } from "./shapes.js";
 
-const PLOT_CONFIG = { responsive: true, displaylogo: false, modeBarButtonsToRemove: ["lasso2d", "select2d"] };
+/**
+ * The one Plotly config of every plot. No "Share chart" (it would upload
+ * confidential test data to Plotly's cloud), no logo, no link to the chart
+ * editor; the camera button saves a PNG and an added button an SVG, both
+ * named after the run and the item ("3f2a91c0-frf-magnitude.png").
+ */
+export function plotConfig(div) {
+  const filename = imageName(div);
+  return {
+    responsive: true,
+    displaylogo: false,
+    showSendToCloud: false,
+    showEditInChartStudio: false,
+    showLink: false,
+    sendData: false,
+    modeBarButtonsToRemove: ["lasso2d", "select2d", "sendDataToCloud"],
+    toImageButtonOptions: { format: "png", filename, scale: 2 },
+    modeBarButtonsToAdd: [
+      {
+        name: "downloadSvg",
+        title: "Download plot as SVG",
+        icon: window.Plotly?.Icons?.camera,
+        click: (gd) => window.Plotly.downloadImage(gd, { format: "svg", filename: imageName(gd) }),
+      },
+    ],
+  };
+}
+
+/** "RUN-ITEM-KIND" for image exports, from the data-run of the page and the plot's data-item / data-kind. */
+export function imageName(div) {
+  const run = div.closest?.("[data-run]")?.dataset.run || "railcorr";
+  const parts = [run, div.dataset?.item, div.dataset?.kind].filter(Boolean);
+  return parts.join("-").replace(/[^A-Za-z0-9._-]+/g, "_");
+}
 
 export function baseLayout(extra = {}) {
   return {
@@ -34,7 +68,11 @@ export function draw(div, traces, layout) {
   const height = div.clientHeight || 380;
   const area = Math.max(80, height - (full.margin?.t ?? 40) - (full.margin?.b ?? 110));
   full.legend = { ...full.legend, y: -Math.min(0.8, 62 / area) };
-  return window.Plotly.react(div, traces, full, PLOT_CONFIG);
+  // Ticks as plain numbers or powers of ten, never SI letters ("-189.3u" reads as a unit).
+  for (const key of ["xaxis", "yaxis", "yaxis2", "xaxis2"]) {
+    if (key === "xaxis" || key === "yaxis" || full[key]) full[key] = { exponentformat: "power", ...(full[key] || {}) };
+  }
+  return window.Plotly.react(div, traces, full, plotConfig(div));
 }
 
 const SEQ = ["#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b", "#e377c2", "#17becf", "#7f7f7f", "#bcbd22"];
@@ -112,63 +150,135 @@ function unique(values) {
 }
 
 // ---------------------------------------------------------------- frf
-function renderFrf(card, item) {
+const QUANTITIES = {
+  receptance: { power: 0, title: "Receptance", unit: "m/N" },
+  mobility: { power: 1, title: "Mobility", unit: "(m/s)/N" },
+  accelerance: { power: 2, title: "Accelerance", unit: "(m/s²)/N" },
+};
+
+/**
+ * A receptance row turned into the chosen quantity: mobility = i w H,
+ * accelerance = -w^2 H (harmonic motion e^{i w t}), w = 2 pi f.
+ */
+export function frfQuantity(f, re, im, quantity) {
+  const p = QUANTITIES[quantity]?.power ?? 0;
+  if (!p) return { re, im };
+  const outRe = new Array(f.length);
+  const outIm = new Array(f.length);
+  for (let i = 0; i < f.length; i++) {
+    const w = 2 * Math.PI * f[i];
+    if (p === 1) {
+      outRe[i] = -w * im[i];
+      outIm[i] = w * re[i];
+    } else {
+      outRe[i] = -w * w * re[i];
+      outIm[i] = -w * w * im[i];
+    }
+  }
+  return { re: outRe, im: outIm };
+}
+
+function renderFrf(card, item, ctx = {}) {
   const rows = rowsOf(item);
   const positions = unique(rows.map((r) => r.position));
   const directions = unique(rows.map((r) => r.direction));
   const ref = item.meta?.reference;
   const posSel = select(positions.map((p) => [p, `position ${p}`]), ref?.position ?? positions[0]);
   const dirSel = select(directions.map((d) => [d, d ? `${d} (${{ x: "longitudinal", y: "lateral", z: "vertical" }[d] || d})` : "—"]), ref?.direction ?? directions[0]);
+  const qtySel = select(Object.entries(QUANTITIES).map(([k, q]) => [k, `${q.title} (${q.unit})`]), "receptance");
+  const viewSel = select([["bode", "magnitude and phase"], ["reim", "real and imaginary parts"], ["nyquist", "Nyquist (Im against Re)"]], "bode");
+  const dbSel = select([["db", "dB"], ["linear", "linear"]], "db");
+  const fSel = select([["log", "log"], ["linear", "linear"]], "log");
   const mag = plotDiv("frf-magnitude", item.name, "FRF magnitude");
   const phase = plotDiv("frf-phase", item.name, "FRF phase");
-  const coh = item.arrays.coherence ? plotDiv("frf-coherence", item.name, "Coherence") : null;
   const refText = ref ? `Excitation at position ${ref.position} in ${ref.direction}${ref.x_m !== undefined ? ` (x = ${fmt(ref.x_m, 4)} m)` : ""}.` : "";
   card.append(
-    h("div.controls", {}, labelled(posSel, "Response position"), labelled(dirSel, "Direction"), h("span.help", {}, refText)),
+    h("div.controls", {}, labelled(posSel, "Response position"), labelled(dirSel, "Direction"), labelled(qtySel, "Quantity"),
+      labelled(viewSel, "View"), labelled(dbSel, "Magnitude"), labelled(fSel, "Frequency axis"), h("span.help", {}, refText)),
     mag,
-    h("div.plot-row", {}, phase, coh),
+    phase,
   );
-  const update = () => {
+  const hasCoherence = Boolean(item.arrays.coherence);
+  const update = async () => {
     let index = rows.findIndex((r) => String(r.position) === posSel.value && String(r.direction) === dirSel.value);
     if (index < 0) index = rows.findIndex((r) => String(r.position) === posSel.value);
     if (index < 0) index = 0;
+    // Rows not fetched yet (the page loads the reference response first) come on demand.
+    if (ctx.ensureRow) await ctx.ensureRow(item, index);
     const columns = frfColumns(item);
-    const curves = columns.map((col) => frfCurves(item, index, col));
-    const c = curves[0];
+    const f = item.arrays.frequency_hz;
+    const q = QUANTITIES[qtySel.value];
     const label = rowLabel(rows[index]);
     const nameOf = (k) => (columns.length > 1 ? `${label}: ${nameUnit(columns[k]).label}` : label);
-    const name = label;
-    draw(mag, curves.map((cc, k) => ({ x: cc.x, y: cc.mag, type: "scatter", mode: "lines", name: nameOf(k), line: { color: color(k), dash: k ? "dash" : "solid" } })), {
-      title: { text: "Receptance magnitude" },
-      xaxis: { title: { text: "frequency (Hz)" }, type: "log" },
-      yaxis: { title: { text: "|H| (dB re 1 m/N)" } },
+    const logF = fSel.value === "log";
+    const db = dbSel.value === "db";
+    const keep = f.map((v) => !logF || v > 0); // a log axis cannot show 0 Hz
+    const x = f.filter((_, i) => keep[i]);
+    const curves = columns.map((col) => {
+      const row = complexRow(item.arrays[col], index);
+      const v = frfQuantity(f, row.re, row.im, qtySel.value);
+      const re = v.re.filter((_, i) => keep[i]);
+      const im = v.im.filter((_, i) => keep[i]);
+      const a = re.map((r, i) => Math.hypot(r, im[i]));
+      return { re, im, mag: db ? a.map((m) => (m > 0 ? 20 * Math.log10(m) : null)) : a, phase: re.map((r, i) => (Math.atan2(im[i], r) * 180) / Math.PI) };
     });
-    draw(phase, curves.map((cc, k) => ({ x: cc.x, y: cc.phase, type: "scatter", mode: "lines", name: nameOf(k), line: { color: color(k), dash: k ? "dash" : "solid" } })), {
-      title: { text: "Phase" },
-      xaxis: { title: { text: "frequency (Hz)" }, type: "log" },
-      yaxis: { title: { text: "phase (°)" }, range: [-180, 180], dtick: 90 },
-    });
-    if (coh) {
-      draw(coh, [{ x: c.x, y: c.coherence, type: "scatter", mode: "lines", name, line: { color: color(2) } }], {
-        title: { text: "Coherence" },
-        xaxis: { title: { text: "frequency (Hz)" }, type: "log" },
-        yaxis: { title: { text: "coherence γ² (-)" }, range: [0, 1.05] },
+    const style = (k) => ({ color: color(k), dash: k ? "dash" : "solid" });
+    const fAxis = { title: { text: "frequency (Hz)" }, type: logF ? "log" : "linear" };
+    const magTitle = db ? `|H| (dB re 1 ${q.unit})` : `|H| (${q.unit})`;
+    phase.hidden = viewSel.value === "nyquist";
+    if (viewSel.value === "nyquist") {
+      draw(mag, curves.map((c, k) => ({ x: c.re, y: c.im, type: "scatter", mode: "lines", name: nameOf(k), text: x.map((v) => `${fmt(v, 5)} Hz`), line: style(k) })), {
+        title: { text: `${q.title}: Nyquist` },
+        xaxis: { title: { text: `Re(H) (${q.unit})` }, zeroline: true },
+        yaxis: { title: { text: `Im(H) (${q.unit})` }, zeroline: true, scaleanchor: "x", scaleratio: 1 },
+      });
+      return;
+    }
+    const top = viewSel.value === "bode" ? curves.map((c, k) => ({ x, y: c.mag, type: "scatter", mode: "lines", name: nameOf(k), line: style(k) }))
+      : curves.map((c, k) => ({ x, y: c.re, type: "scatter", mode: "lines", name: `Re: ${nameOf(k)}`, line: style(k) }));
+    const layout = {
+      title: { text: `${q.title} ${viewSel.value === "bode" ? "magnitude" : "real part"}${hasCoherence ? " and coherence" : ""}` },
+      xaxis: fAxis,
+      yaxis: { title: { text: viewSel.value === "bode" ? magTitle : `Re(H) (${q.unit})` }, domain: hasCoherence ? [0.3, 1] : [0, 1] },
+    };
+    if (hasCoherence) {
+      // Coherence under the magnitude, on the same frequency axis: where it drops, the FRF is not to be trusted.
+      const c = Array.isArray(item.arrays.coherence[0]) ? item.arrays.coherence[index] : item.arrays.coherence;
+      top.push({ x, y: c.filter((_, i) => keep[i]), type: "scatter", mode: "lines", name: `coherence γ², ${label}`, yaxis: "y2", line: { color: color(2), width: 1 } });
+      layout.yaxis2 = { title: { text: "γ² (-)" }, domain: [0, 0.2], range: [0, 1.05], anchor: "x" };
+      mag.dataset.coherence = "below";
+    }
+    draw(mag, top, layout);
+    if (viewSel.value === "bode") {
+      draw(phase, curves.map((c, k) => ({ x, y: c.phase, type: "scatter", mode: "lines", name: nameOf(k), line: style(k) })), {
+        title: { text: "Phase" },
+        xaxis: fAxis,
+        yaxis: { title: { text: "phase (°)" }, range: [-180, 180], dtick: 90 },
+      });
+    } else {
+      draw(phase, curves.map((c, k) => ({ x, y: c.im, type: "scatter", mode: "lines", name: `Im: ${nameOf(k)}`, line: style(k) })), {
+        title: { text: `${q.title} imaginary part` },
+        xaxis: fAxis,
+        yaxis: { title: { text: `Im(H) (${q.unit})` } },
       });
     }
   };
-  posSel.addEventListener("change", update);
-  dirSel.addEventListener("change", update);
-  update();
+  for (const el of [posSel, dirSel, qtySel, viewSel, dbSel, fSel]) el.addEventListener("change", () => update().catch((err) => card.append(h("p.error", {}, `Could not draw: ${err.message}`))));
+  return update();
 }
 
 // ---------------------------------------------------------------- ods
-function renderOds(card, item) {
+function renderOds(card, item, ctx = {}) {
   const f = item.arrays.frequency_hz;
   const xs = item.arrays.positions_m;
   const key = Object.keys(item.arrays).find((k) => k.startsWith("values")) || "values_m_per_n";
   const values = item.arrays[key];
   const { unit } = nameUnit(key);
-  // Start at the strongest response: that is where an ODS is worth looking at.
+  const direction = item.meta?.direction || "x";
+  const peaks = Array.isArray(item.meta?.peak_frequencies_hz) && item.meta.peak_frequencies_hz.length
+    ? item.meta.peak_frequencies_hz
+    : findPeaks(f, values.map((row) => row.reduce((a, v) => a + Math.abs(v), 0)));
+  // Start at the strongest peak: that is where an ODS is worth looking at.
   let start = 0;
   let best = -1;
   values.forEach((row, i) => {
@@ -178,109 +288,117 @@ function renderOds(card, item) {
       start = i;
     }
   });
-  const slider = h("input", { type: "range", min: 0, max: f.length - 1, step: 1, value: start, "aria-valuetext": "" });
-  const readout = h("output.readout", {});
-  const play = h("button.secondary", { type: "button", "aria-pressed": "false" }, "▶ Play");
-  const plot = plotDiv("ods", item.name, "Operational deflection shape");
-  const dir = item.meta?.direction ? ` in ${item.meta.direction}` : "";
-  card.append(h("div.controls", {}, labelled(slider, "Frequency"), readout, play), plot);
-  let timer = null;
-  const update = () => {
-    const i = Number(slider.value);
-    const text = `${fmt(f[i], 5)} Hz`;
-    readout.textContent = text;
-    slider.setAttribute("aria-valuetext", text);
-    // Read-out positions need not be listed in order along the rail.
-    const order = xs.map((_, k) => k).sort((a, b) => xs[a] - xs[b]);
-    draw(
-      plot,
-      [
-        {
-          x: order.map((k) => xs[k]),
-          y: order.map((k) => values[i][k]),
-          type: "scatter",
-          mode: "lines+markers",
-          name: `Im(H)${dir} at ${text}`,
-          text: order.map((k) => `position ${k + 1}`),
-          line: { color: color(0) },
-        },
-      ],
-      {
-        title: { text: `ODS at ${text}` },
-        xaxis: { title: { text: "position along the rail (m)" } },
-        yaxis: { title: { text: `Im(receptance) (${unit || "m/N"})` }, zeroline: true },
-        transition: { duration: 0 },
-      },
-    );
-  };
-  const stop = () => {
-    clearInterval(timer);
-    timer = null;
-    play.textContent = "▶ Play";
-    play.setAttribute("aria-pressed", "false");
-  };
-  play.addEventListener("click", () => {
-    if (timer) return stop();
-    play.textContent = "❚❚ Pause";
-    play.setAttribute("aria-pressed", "true");
-    timer = setInterval(() => {
-      if (!plot.isConnected) return stop();
-      slider.value = (Number(slider.value) + 1) % f.length;
-      update();
-    }, 120);
+  let index = start;
+  const viewer = shapeViewer(card, {
+    itemName: item.name,
+    kind: "ods",
+    supports: rigSupports(ctx.run?.spec?.model),
+    getShape: () => ({
+      xs,
+      // Paper Eq. 3: the ODS is Im(H) in the excited direction; as a
+      // standing wave it is drawn as Im(H) cos(phi).
+      amp: { [direction]: { re: values[index], im: values[index].map(() => 0) } },
+      views: direction === "x" ? ["x"] : [direction],
+      title: `ODS at ${fmt(f[index], 5)} Hz`,
+      quantity: `Im(H) in ${direction}`,
+      unit: unit || "m/N",
+    }),
   });
-  slider.addEventListener("input", update);
-  update();
+  const picker = frequencyPicker(f, peaks, (i) => {
+    index = i;
+    viewer.refresh();
+  }, start);
+  card.querySelector(".controls").before(picker.el, h("p.help", {}, `The ODS (paper Eq. 3) is Im(H) of the response in ${direction} to the impact, at every accelerometer; type a frequency or choose a peak, then Play animates it over one cycle with fixed axes.`));
+  picker.pick(f[start], peaks.length > 0);
 }
 
 // ---------------------------------------------------------------- modes
-function renderModes(card, item) {
+function renderModes(card, item, ctx = {}) {
   const f = item.arrays.frequency_hz;
   const families = item.meta?.families || [];
   const components = item.meta?.energy_components || ["longitudinal", "vertical", "lateral", "torsion"];
   const fractions = item.arrays.energy_fractions || [];
   const xs = item.arrays.positions_m;
   const shapes = item.arrays.shapes;
-  const plot = shapes ? plotDiv("mode-shape", item.name, "Mode shape") : null;
+  // The modal damping ratio the study used for every mode (FRFs by modal superposition).
+  const zeta = item.meta?.modal_damping_ratio ?? ctx.run?.spec?.modal_damping_ratio;
+  const famSel = select([["", "all families"], ...unique(families).filter(Boolean).map((x) => [x, x])], "");
   const tbody = h("tbody");
   const table = h(
     "table.data.modes",
-    {},
-    h("thead", {}, h("tr", {}, h("th", { scope: "col" }, "#"), h("th", { scope: "col" }, "frequency (Hz)"), h("th", { scope: "col" }, "family"),
+    { role: "grid", "aria-label": "Modes: arrow keys move, the chosen mode is drawn" },
+    h("thead", {}, h("tr", {}, h("th", { scope: "col" }, "#"), h("th", { scope: "col" }, "frequency (Hz)"), h("th", { scope: "col" }, "damping ζ (%)"), h("th", { scope: "col" }, "family"),
       ...components.map((c) => h("th", { scope: "col", title: `share of the strain and kinetic energy in ${c} motion, %` }, `${c.slice(0, 4)}. (%)`)))),
     tbody,
   );
-  const show = (i) => {
-    for (const tr of tbody.children) tr.classList.toggle("selected", Number(tr.dataset.index) === i);
-    if (!plot) return;
-    const shape = shapes[i];
-    const order = xs.map((_, k) => k).sort((a, b) => xs[a] - xs[b]);
-    const traces = ["x", "y", "z"].map((axis, k) => ({
-      x: order.map((j) => xs[j]),
-      y: order.map((j) => shape[j][k]),
-      type: "scatter",
-      mode: "lines+markers",
-      name: `${axis} (${{ x: "longitudinal", y: "lateral", z: "vertical" }[axis]})`,
-      line: { color: color(k) },
-    }));
-    draw(plot, traces, {
-      title: { text: `Mode ${i + 1}: ${fmt(f[i], 5)} Hz${families[i] ? `, ${families[i]}` : ""}` },
-      xaxis: { title: { text: "position along the rail (m)" } },
-      yaxis: { title: { text: "mode shape (m/√kg)" } },
-    });
+  let current = 0;
+  const defaultView = { longitudinal: "x", vertical: "z", lateral: "y", torsion: "y" };
+  const viewer = shapes
+    ? shapeViewer(card, {
+        itemName: item.name,
+        kind: "mode-shape",
+        supports: rigSupports(ctx.run?.spec?.model),
+        getShape: () => ({
+          xs,
+          amp: Object.fromEntries(["x", "y", "z"].map((c, k) => [c, { re: shapes[current].map((p) => p[k]), im: xs.map(() => 0) }])),
+          views: ["x", "z", "y", "xz", "xy"],
+          defaultView: defaultView[families[current]] || "xz",
+          title: `Mode ${current + 1}: ${fmt(f[current], 5)} Hz${families[current] ? `, ${families[current]}` : ""}`,
+          quantity: "mode shape",
+          unit: "m/√kg",
+        }),
+      })
+    : null;
+  const rowsShown = () => [...tbody.children].filter((tr) => !tr.hidden);
+  const show = (i, focus = false) => {
+    current = i;
+    for (const tr of tbody.children) {
+      const on = Number(tr.dataset.index) === i;
+      tr.classList.toggle("selected", on);
+      tr.setAttribute("aria-selected", on ? "true" : "false");
+      // One tab stop for the whole table (roving tabindex): Tab leaves it, arrows move in it.
+      tr.tabIndex = on ? 0 : -1;
+      if (on && focus) tr.focus();
+    }
+    viewer?.refresh();
+  };
+  const onKey = (e) => {
+    const visible = rowsShown();
+    const at = visible.findIndex((tr) => Number(tr.dataset.index) === current);
+    let next = null;
+    if (e.key === "ArrowDown") next = visible[Math.min(visible.length - 1, at + 1)];
+    else if (e.key === "ArrowUp") next = visible[Math.max(0, at - 1)];
+    else if (e.key === "Home") next = visible[0];
+    else if (e.key === "End") next = visible[visible.length - 1];
+    else if (e.key === "PageDown") next = visible[Math.min(visible.length - 1, at + 10)];
+    else if (e.key === "PageUp") next = visible[Math.max(0, at - 10)];
+    if (!next) return;
+    e.preventDefault();
+    show(Number(next.dataset.index), true);
   };
   f.forEach((freq, i) => {
-    const tr = h(
+    tbody.append(h(
       "tr",
-      { tabindex: 0, dataset: { index: i }, onclick: () => show(i), onkeydown: (e) => (e.key === "Enter" || e.key === " ") && (e.preventDefault(), show(i)) },
+      { tabindex: -1, dataset: { index: i, family: families[i] || "" }, onclick: () => show(i, true), onkeydown: onKey },
       h("td", {}, i + 1),
       h("td.num", {}, fmt(freq, 5)),
+      h("td.num", {}, zeta !== undefined ? fmt(100 * zeta, 3) : ""),
       h("td", {}, families[i] || ""),
       ...components.map((_, k) => h("td.num", {}, fractions[i] ? (100 * fractions[i][k]).toFixed(1) : "")),
-    );
-    tbody.append(tr);
+    ));
   });
-  card.append(h("p.help", {}, `${f.length} modes; click a row (or press Enter on it) to draw its shape.`), h("div.modes-layout", {}, h("div.table-scroll", {}, table), plot));
+  const count = h("span.help", {}, "");
+  famSel.addEventListener("change", () => {
+    for (const tr of tbody.children) tr.hidden = Boolean(famSel.value) && tr.dataset.family !== famSel.value;
+    const visible = rowsShown();
+    count.textContent = `${visible.length} of ${f.length} modes`;
+    if (visible.length && !visible.some((tr) => Number(tr.dataset.index) === current)) show(Number(visible[0].dataset.index));
+  });
+  count.textContent = `${f.length} modes`;
+  const help = h("p.help", {}, "Click a mode, or Tab into the table and use ↑ ↓ (Home, End, Page Up/Down) to step through the modes; the shape is drawn on the rail.");
+  const layout = h("div.modes-table", {}, h("div.controls", {}, labelled(famSel, "Family"), count), help, h("div.table-scroll", {}, table));
+  if (viewer) card.querySelector(".controls").before(layout);
+  else card.append(layout);
   if (f.length) show(0);
 }
 
@@ -541,10 +659,15 @@ export function renderItem(card, rawItem, ctx = {}) {
     card.append(h("p.muted", {}, `No view for result type "${item.type}"; use the downloads.`));
     return;
   }
-  try {
-    fn(card, item, ctx);
-  } catch (err) {
+  const fail = (err) => {
     console.error(err);
     card.append(h("p.error", {}, `This result could not be drawn: ${err.message}`));
+  };
+  try {
+    const out = fn(card, item, ctx);
+    if (out && typeof out.then === "function") return out.catch(fail);
+  } catch (err) {
+    fail(err);
   }
+  return null;
 }

@@ -1,17 +1,26 @@
-// Sign in with an API token; the token is checked against GET /api/me.
-import { api, setToken, getToken } from "../api.js";
+// Sign in with an API token. The server turns it into a session cookie
+// (POST /api/session), so the sign-in lasts across tabs and deep links; after
+// it the user lands on the page first asked for (?next=).
+import { signIn } from "../api.js";
 import { h } from "../util.js";
+
+/** A safe "next" target: a route of this dashboard, never another site. */
+export function safeNext(next) {
+  return typeof next === "string" && next.startsWith("/") && !next.startsWith("//") && next !== "/login" && !next.startsWith("/login?") ? next : "/queue";
+}
 
 export async function render(view, ctx) {
   const input = h("input#token", { type: "password", name: "token", autocomplete: "current-password", required: true, spellcheck: "false", "aria-describedby": "token-help token-error" });
   const error = h("div.field-error#token-error", { role: "alert", hidden: !ctx.message }, ctx.message || "");
   const button = h("button", { type: "submit" }, "Sign in");
+  const next = safeNext(ctx.query.get("next"));
   const form = h(
     "form.card.login",
     { novalidate: true },
     h("h1", {}, "Sign in to RailCorr"),
+    next !== "/queue" ? h("p.help", {}, `After signing in you go on to ${next.replace(/^\//, "")}.`) : null,
     h("div.field", {}, h("label", { for: "token" }, "API token"), input,
-      h("div.help#token-help", {}, "Paste the token your team administrator gave you (the embedded service writes the first one to DATA_DIR/token). It is kept only in this browser tab.")),
+      h("div.help#token-help", {}, "Paste the token your team administrator gave you (the embedded service writes the first one to DATA_DIR/token). This browser then stays signed in until you sign out or the session expires.")),
     error,
     button,
   );
@@ -27,10 +36,10 @@ export async function render(view, ctx) {
     button.disabled = true;
     error.hidden = true;
     try {
-      await api("/me", { token });
-      setToken(token);
-      ctx.onSignedIn();
-      ctx.go(ctx.query.get("next") || "/queue");
+      const me = await signIn(token);
+      input.value = "";
+      ctx.onSignedIn(me);
+      ctx.go(next);
     } catch (err) {
       error.textContent =
         err.status === 401
@@ -44,6 +53,5 @@ export async function render(view, ctx) {
     }
   });
   view.append(form);
-  if (getToken()) form.append(h("p.help", {}, "You are already signed in; signing in again replaces the token."));
   input.focus();
 }

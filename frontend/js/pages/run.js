@@ -1,6 +1,6 @@
 // One run: its spec, timings, solver version, live progress, and the result
 // views chosen by the kind of each result item, with every export format.
-import { api, subscribe, tokenUrl } from "../api.js";
+import { api, subscribe, apiUrl } from "../api.js";
 import { h, fmtTime, fmtDuration, KIND_LABELS, shortId, FINAL_STATES } from "../util.js";
 import { statusBadge, progressBar, elapsedText, runActions, annotationEditor, isStale, keyParams } from "../runview.js";
 import { renderItem, plotDiv, draw, color, signalGroups } from "../plots.js";
@@ -25,7 +25,8 @@ export async function render(view, ctx) {
   let run = await api(`/runs/${encodeURIComponent(id)}`);
   const head = h("div.run-head");
   const meta = h("div.run-meta");
-  const results = h("section.results", { "aria-label": "Results" });
+  // data-run names the images a plot exports ("3f2a91c0-frf-frf-magnitude.png").
+  const results = h("section.results", { "aria-label": "Results", dataset: { run: shortId(run.id) } });
   const specPre = h("pre.spec");
   view.append(
     head,
@@ -100,7 +101,7 @@ export async function render(view, ctx) {
         const item = await api(`/runs/${run.id}/results/${encodeURIComponent(entry.name)}`, { query: { format: "json" } });
         if (mine !== generation) return;
         loaded.set(entry.name, { ...item, name: entry.name, type: entry.type, card });
-        renderItem(card, item, { run, entry });
+        await renderItem(card, item, { run, entry });
         // npy is one array per file: one link per array.
         const cell = downloads.querySelector(`td.formats[data-item="${CSS.escape(entry.name)}"]`);
         if (cell && entry.formats.includes("npy")) cell.replaceChildren(...downloadLinks(run, entry, Object.keys(item.arrays || {})));
@@ -173,21 +174,21 @@ export async function render(view, ctx) {
   };
 }
 
-/** Links to every export format of an item (npy: one per array when known). */
+/** Links to every export format of an item (npy: one per array when known), each with its file name. */
 export function downloadLinks(run, entry, arrays) {
   const links = [];
+  const path = `/runs/${run.id}/results/${encodeURIComponent(entry.name)}`;
+  const base = `${shortId(run.id)}-${entry.name}`;
   for (const format of entry.formats) {
     if (format === "npy") {
       if (arrays && arrays.length) {
-        for (const a of arrays)
-          links.push(h("a.download", { href: tokenUrl(`/runs/${run.id}/results/${encodeURIComponent(entry.name)}`, { format, array: a }), download: `${entry.name}-${a}.npy` }, `NPY ${a}`));
+        for (const a of arrays) links.push(h("a.download", { href: apiUrl(path, { format, array: a }), download: `${base}.${a}.npy`, dataset: { format } }, `NPY ${a}`));
       } else {
-        links.push(h("a.download", { href: tokenUrl(`/runs/${run.id}/results/${encodeURIComponent(entry.name)}`, { format }), download: `${entry.name}.npy` }, "NPY"));
+        links.push(h("a.download", { href: apiUrl(path, { format }), download: `${base}.npz`, dataset: { format } }, "NPZ"));
       }
       continue;
     }
-    const ext = format === "uff" ? "uff" : format;
-    links.push(h("a.download", { href: tokenUrl(`/runs/${run.id}/results/${encodeURIComponent(entry.name)}`, { format }), download: `${entry.name}.${ext}`, dataset: { format } }, format.toUpperCase()));
+    links.push(h("a.download", { href: apiUrl(path, { format }), download: `${base}.${format}`, dataset: { format } }, format.toUpperCase()));
   }
   return links;
 }
