@@ -36,9 +36,35 @@ import numba
 import numpy as np
 
 from ..contact.fastsim import fastsim_kernel
+from ..contact.fastsim_transient import commit as commit_patch
+from ..contact.fastsim_transient import transient_fastsim_kernel
 
 N_STATE = 18
 N_OUT = 24
+
+#: Indices of the state vector (the table in the module docstring).
+ST_X = 0
+ST_SPEED = 1
+ST_WHEEL_Z = 2
+ST_WHEEL_ZD = 3
+ST_SPRUNG_Z = 4
+ST_SPRUNG_ZD = 5
+ST_WHEEL_ANGLE = 6
+ST_WHEEL_OMEGA = 7
+ST_TORQUE_WORK = 8
+ST_MOVING_CONTACT_WORK = 9
+ST_TRACK_DAMPING = 10
+ST_SUSPENSION_DAMPING = 11
+ST_CONTACT_DISSIPATION = 12
+ST_FRICTIONAL_WORK = 13
+ST_TIME = 14
+ST_SPEED_CONSTRAINT_WORK = 15
+ST_NORMAL_PREV = 16
+ST_FX_PREV = 17
+
+#: Tangential contact models (``contact_model`` argument of :func:`step_kernel`).
+CONTACT_STEADY = 0
+CONTACT_TRANSIENT = 1
 
 
 @numba.njit(cache=True)
@@ -52,6 +78,47 @@ def _interp_row(table, i, t, vec):
 
 
 @numba.njit(cache=True)
+def _deposit_transient(b_m, x_ref, dmat, klo, khi, dep_lo, dwork, wear_x0, wear_dx, wear_y, work):
+    """Add the step's frictional work of the non-steady patch's material points to the wear grid (paper Eq. 1).
+
+    Each point stands for a length ``dmat`` of rail; its work density (J/m^2)
+    is split linearly between the two wear-grid points around it, weighted by
+    ``dmat / wear_dx``, so the total work is kept.
+    """
+    ny, nbuf = dwork.shape
+    nyw = wear_y.shape[0]
+    nxw = work.shape[1]
+    dy = 2.0 * b_m / ny
+    share = dmat / wear_dx
+    for kk in range(nyw):
+        jy = int(math.floor((wear_y[kk] + b_m) / dy))
+        if jy < 0 or jy >= ny:
+            continue
+        for k in range(dep_lo[jy], khi[jy] + 1):
+            val = dwork[jy, k % nbuf] * share
+            pos = (x_ref + k * dmat - wear_x0) / wear_dx
+            mm = int(math.floor(pos))
+            fr = pos - mm
+            if 0 <= mm < nxw:
+                work[kk, mm] += (1.0 - fr) * val
+            if 0 <= mm + 1 < nxw:
+                work[kk, mm + 1] += fr * val
+
+
+@numba.njit(cache=True)
+def _tangential(model, xc, travel, dt, a_m, b_m, normal, mu, xi, spin, vx, g_mod, c11, c22, c23,
+                px, py, pz, sxs, sys, cx, cy, carea, release, dens,
+                x_ref, dmat, ux, uy, klo, khi, ux_new, uy_new, klo_new, khi_new, dep_lo, dwork):
+    """Creep forces on the wheel and frictional power for creepage ``xi``: steady (0) or non-steady (1) FASTSIM."""
+    if model == CONTACT_TRANSIENT:
+        return transient_fastsim_kernel(xc, travel, dt, a_m, b_m, normal, mu, xi, 0.0, spin, g_mod, c11, c22, c23,
+                                        x_ref, dmat, ux, uy, klo, khi, ux_new, uy_new, klo_new, khi_new, dep_lo,
+                                        dwork)
+    return fastsim_kernel(a_m, b_m, normal, mu, xi, 0.0, spin, vx, g_mod, c11, c22, c23,
+                          px, py, pz, sxs, sys, cx, cy, carea, release, dens)
+
+
+@numba.njit(cache=True)
 def step_kernel(
     n_steps, dt,
     omega2, cmodal, diag_damping, x_grid0, h_grid, sz, sx, sxa, rz, rx, rxz, rxzd,
@@ -60,6 +127,7 @@ def step_kernel(
     q, qd, state,
     wear_x0, wear_dx, wear_y, work,
     out, out_offset, hold_speed,
+    contact_model, torque_ramp_s, x_ref, dmat, ux, uy, klo, khi, ux_new, uy_new, klo_new, khi_new, dep_lo, dwork,
 ):
     """Advance ``n_steps`` steps of length ``dt`` (s) by symplectic Euler.
 
@@ -97,13 +165,19 @@ def step_kernel(
     sz_row = np.empty(m)
     sx_row = np.empty(m)
     for n in range(n_steps):
-        xc = state[0]
-        vx = state[1]
-        zw = state[2]
-        zwd = state[3]
-        zs = state[4]
-        zsd = state[5]
-        om = state[7]
+        xc = state[ST_X]
+        vx = state[ST_SPEED]
+        zw = state[ST_WHEEL_Z]
+        zwd = state[ST_WHEEL_ZD]
+        zs = state[ST_SPRUNG_Z]
+        zsd = state[ST_SPRUNG_ZD]
+        om = state[ST_WHEEL_OMEGA]
+        # distance the patch moved over the rail in this step (non-steady contact)
+        travel = vx * dt
+        # driving torque: a step at t = 0, or ramped linearly over torque_ramp_s
+        torque_now = torque
+        if torque_ramp_s > 0.0 and state[ST_TIME] < torque_ramp_s:
+            torque_now = torque * state[ST_TIME] / torque_ramp_s
         # --- shape functions at the moving contact point (linear in the table)
         pos = (xc - x_grid0) / h_grid
         i = int(math.floor(pos))
@@ -137,9 +211,9 @@ def step_kernel(
         r_slope = (rz[i + 1] - rz[i]) / h_grid
         rxz_res = (1.0 - t) * rxz[i] + t * rxz[i + 1]
         rxzd_res = (1.0 - t) * rxzd[i] + t * rxzd[i + 1]
-        normal_prev = state[16]
+        normal_prev = state[ST_NORMAL_PREV]
         # the rail top lowered by the truncated modes' response to -Fx (explicit)
-        w_r -= rxz_res * state[17]
+        w_r -= rxz_res * state[ST_FX_PREV]
         d0 = w_r - zw
         normal = 0.0
         delta = 0.0
@@ -147,7 +221,7 @@ def step_kernel(
             if r_res > 0.0:
                 # g(N) = N - C_H (d0 - r N)^1.5 is increasing; Newton from the
                 # previous force (bounded to the root's bracket [0, d0 / r]).
-                nn = state[16]
+                nn = state[ST_NORMAL_PREV]
                 top = d0 / r_res
                 if nn <= 0.0 or nn >= top:
                     nn = min(c_h * d0 ** 1.5, 0.5 * top)
@@ -169,7 +243,7 @@ def step_kernel(
             else:
                 delta = d0
                 normal = c_h * delta ** 1.5
-        state[16] = normal
+        state[ST_NORMAL_PREV] = normal
         w_r = w_r - r_res * normal  # rail top including the quasi-static part
         # --- creepage: wheel contact point (X' - omega R) minus railhead surface (u_r')
         # ... plus the truncated modes' share of the surface velocity under the
@@ -186,7 +260,7 @@ def step_kernel(
         # derivative is half the slope of the diagonal rx(X, X) tabulated here.
         # d xi / d Fx through the residual (creepage per newton), > 0
         gain = (rx_res / dt + 0.5 * vx * rx_slope) / vx
-        fx_prev = state[17]
+        fx_prev = state[ST_FX_PREV]
         xi = xi0
         fx = 0.0
         fy = 0.0
@@ -203,11 +277,13 @@ def step_kernel(
                 shift = xi0 - rx_res * fx_prev / (dt * vx)
                 lo_f = -mu * normal
                 hi_f = mu * normal
-                f_lo, _, _ = fastsim_kernel(a_m, b_m, normal, mu, shift + gain * lo_f, 0.0, spin, vx, g_mod,
-                                            c11, c22, c23, px, py, pz, sxs, sys, cx, cy, carea, release, dens)
+                f_lo, _, _ = _tangential(contact_model, xc, travel, dt, a_m, b_m, normal, mu, shift + gain * lo_f, spin, vx, g_mod,
+                    c11, c22, c23, px, py, pz, sxs, sys, cx, cy, carea, release, dens,
+                    x_ref, dmat, ux, uy, klo, khi, ux_new, uy_new, klo_new, khi_new, dep_lo, dwork)
                 g_lo = lo_f - f_lo
-                f_hi, _, _ = fastsim_kernel(a_m, b_m, normal, mu, shift + gain * hi_f, 0.0, spin, vx, g_mod,
-                                            c11, c22, c23, px, py, pz, sxs, sys, cx, cy, carea, release, dens)
+                f_hi, _, _ = _tangential(contact_model, xc, travel, dt, a_m, b_m, normal, mu, shift + gain * hi_f, spin, vx, g_mod,
+                    c11, c22, c23, px, py, pz, sxs, sys, cx, cy, carea, release, dens,
+                    x_ref, dmat, ux, uy, klo, khi, ux_new, uy_new, klo_new, khi_new, dep_lo, dwork)
                 g_hi = hi_f - f_hi
                 side = 0
                 root = fx_prev
@@ -216,8 +292,9 @@ def step_kernel(
                         root = 0.5 * (lo_f + hi_f)
                     else:
                         root = hi_f - g_hi * (hi_f - lo_f) / (g_hi - g_lo)
-                    f_r, _, _ = fastsim_kernel(a_m, b_m, normal, mu, shift + gain * root, 0.0, spin, vx, g_mod,
-                                               c11, c22, c23, px, py, pz, sxs, sys, cx, cy, carea, release, dens)
+                    f_r, _, _ = _tangential(contact_model, xc, travel, dt, a_m, b_m, normal, mu, shift + gain * root, spin, vx, g_mod,
+                    c11, c22, c23, px, py, pz, sxs, sys, cx, cy, carea, release, dens,
+                    x_ref, dmat, ux, uy, klo, khi, ux_new, uy_new, klo_new, khi_new, dep_lo, dwork)
                     g_r = root - f_r
                     if abs(g_r) <= 1e-9 * (1.0 + mu * normal) or hi_f - lo_f <= 1e-12 * (1.0 + mu * normal):
                         break
@@ -234,50 +311,61 @@ def step_kernel(
                             g_hi *= 0.5
                         side = -1
                 xi = shift + gain * root
-            fx, fy, fric = fastsim_kernel(a_m, b_m, normal, mu, xi, 0.0, spin, vx, g_mod, c11, c22, c23,
-                                          px, py, pz, sxs, sys, cx, cy, carea, release, dens)
-            # --- paper Eq. 1: frictional work density at every rail surface point in the patch
-            dy = 2.0 * b_m / ny
-            for kk in range(nyw):
-                jy = int(math.floor((wear_y[kk] + b_m) / dy))
-                if jy < 0 or jy >= ny:
-                    continue
-                dx = carea[jy] / dy
-                if dx <= 0.0:
-                    continue
-                half = 0.5 * dx * nx
-                lo = int(math.ceil((xc - half - wear_x0) / wear_dx))
-                hi = int(math.floor((xc + half - wear_x0) / wear_dx))
-                if lo < 0:
-                    lo = 0
-                if hi > nxw - 1:
-                    hi = nxw - 1
-                for mm in range(lo, hi + 1):
-                    xr = wear_x0 + mm * wear_dx
-                    # Position in cell-centre units from the leading edge; the
-                    # power density is interpolated linearly between centres so
-                    # that the sum over steps does not depend on where a rail
-                    # point falls relative to the cells (no sampling ripple).
-                    u = (xc + half - xr) / dx - 0.5
-                    if u <= 0.0:
-                        # leading half cell: from 0 at the edge to the first centre
-                        v0 = dens[jy, 0]
-                        val = v0 * (1.0 + 2.0 * u)
-                    elif u >= nx - 1:
-                        # trailing half cell: from the last centre to 0 at the edge,
-                        # plus the bristle release spread as a bump t(1-t) whose
-                        # integral over the half cell is release[jy] (J/m^2)
-                        tt = 2.0 * (u - (nx - 1))
-                        v1 = dens[jy, nx - 1]
-                        bump = 12.0 * release[jy] * vx / dx
-                        val = v1 * (1.0 - tt) + bump * tt * (1.0 - tt)
-                    else:
-                        ic = int(math.floor(u))
-                        fr = u - ic
-                        v0 = dens[jy, ic]
-                        v1 = dens[jy, ic + 1]
-                        val = (1.0 - fr) * v0 + fr * v1
-                    work[kk, mm] += val * dt
+            fx, fy, fric = _tangential(contact_model, xc, travel, dt, a_m, b_m, normal, mu, xi, spin, vx, g_mod,
+                    c11, c22, c23, px, py, pz, sxs, sys, cx, cy, carea, release, dens,
+                    x_ref, dmat, ux, uy, klo, khi, ux_new, uy_new, klo_new, khi_new, dep_lo, dwork)
+            if contact_model == CONTACT_TRANSIENT:
+                commit_patch(ux, uy, klo, khi, ux_new, uy_new, klo_new, khi_new)
+                _deposit_transient(b_m, x_ref, dmat, klo, khi, dep_lo, dwork, wear_x0, wear_dx, wear_y, work)
+            else:
+                # --- paper Eq. 1: frictional work density at every rail surface point in the patch
+                dy = 2.0 * b_m / ny
+                for kk in range(nyw):
+                    jy = int(math.floor((wear_y[kk] + b_m) / dy))
+                    if jy < 0 or jy >= ny:
+                        continue
+                    dx = carea[jy] / dy
+                    if dx <= 0.0:
+                        continue
+                    half = 0.5 * dx * nx
+                    lo = int(math.ceil((xc - half - wear_x0) / wear_dx))
+                    hi = int(math.floor((xc + half - wear_x0) / wear_dx))
+                    if lo < 0:
+                        lo = 0
+                    if hi > nxw - 1:
+                        hi = nxw - 1
+                    for mm in range(lo, hi + 1):
+                        xr = wear_x0 + mm * wear_dx
+                        # Position in cell-centre units from the leading edge; the
+                        # power density is interpolated linearly between centres so
+                        # that the sum over steps does not depend on where a rail
+                        # point falls relative to the cells (no sampling ripple).
+                        u = (xc + half - xr) / dx - 0.5
+                        if u <= 0.0:
+                            # leading half cell: from 0 at the edge to the first centre
+                            v0 = dens[jy, 0]
+                            val = v0 * (1.0 + 2.0 * u)
+                        elif u >= nx - 1:
+                            # trailing half cell: from the last centre to 0 at the edge,
+                            # plus the bristle release spread as a bump t(1-t) whose
+                            # integral over the half cell is release[jy] (J/m^2)
+                            tt = 2.0 * (u - (nx - 1))
+                            v1 = dens[jy, nx - 1]
+                            bump = 12.0 * release[jy] * vx / dx
+                            val = v1 * (1.0 - tt) + bump * tt * (1.0 - tt)
+                        else:
+                            ic = int(math.floor(u))
+                            fr = u - ic
+                            v0 = dens[jy, ic]
+                            v1 = dens[jy, ic + 1]
+                            val = (1.0 - fr) * v0 + fr * v1
+                        work[kk, mm] += val * dt
+        elif contact_model == CONTACT_TRANSIENT:
+            # no contact: the points leave the (vanished) patch
+            _tangential(contact_model, xc, travel, dt, 0.0, 0.0, 0.0, mu, xi, spin, vx, g_mod,
+                        c11, c22, c23, px, py, pz, sxs, sys, cx, cy, carea, release, dens,
+                        x_ref, dmat, ux, uy, klo, khi, ux_new, uy_new, klo_new, khi_new, dep_lo, dwork)
+            commit_patch(ux, uy, klo, khi, ux_new, uy_new, klo_new, khi_new)
         # --- generalised forces; the rail receives the reactions (-N down, -Fx)
         for k in range(m):
             force_q[k] = -normal * sz_row[k] - fx * sx_row[k]
@@ -292,24 +380,24 @@ def step_kernel(
         damper = c_p * (zsd - zwd)
         acc_w = (normal - m_w * gravity + spring + damper) / m_w
         acc_s = (-m_s * gravity - spring - damper) / m_s
-        acc_om = (torque - radius * fx) / j_w
+        acc_om = (torque_now - radius * fx) / j_w
         if hold_speed:
             acc_x = 0.0
-            state[15] += -fx * vx * dt
+            state[ST_SPEED_CONSTRAINT_WORK] += -fx * vx * dt
         else:
             acc_x = fx / m_long
         # --- energies (powers at step n)
-        state[8] += torque * om * dt
+        state[ST_TORQUE_WORK] += torque_now * om * dt
         # moving contact: N V dw/dx of the modal rail, minus the change of the
         # residual spring's energy with position at constant force (N^2 V r'/2)
         # (the longitudinal residual needs no such term: its velocity is the
         # material one, so -Fx times it is exactly d/dt of rx Fx^2 / 2)
-        state[9] += (normal * vx * slope - 0.5 * normal * normal * vx * r_slope
+        state[ST_MOVING_CONTACT_WORK] += (normal * vx * slope - 0.5 * normal * normal * vx * r_slope
                      - normal * fx * vx * rxzd_res) * dt
-        state[10] += track_power * dt
-        state[11] += c_p * (zsd - zwd) ** 2 * dt
-        state[12] += -fx * xi * vx * dt
-        state[13] += fric * dt
+        state[ST_TRACK_DAMPING] += track_power * dt
+        state[ST_SUSPENSION_DAMPING] += c_p * (zsd - zwd) ** 2 * dt
+        state[ST_CONTACT_DISSIPATION] += -fx * xi * vx * dt
+        state[ST_FRICTIONAL_WORK] += fric * dt
         kin = 0.5 * (m_w * zwd * zwd + m_s * zsd * zsd + m_long * vx * vx + j_w * om * om)
         pot = m_w * gravity * zw + m_s * gravity * zs + 0.5 * k_p * (zs - zw) ** 2
         if normal > 0.0:
@@ -319,7 +407,7 @@ def step_kernel(
             kin += 0.5 * qd[k] * qd[k]
             pot += 0.5 * omega2[k] * q[k] * q[k]
         row = out_offset + n
-        out[row, 0] = state[14]
+        out[row, 0] = state[ST_TIME]
         out[row, 1] = xc
         out[row, 2] = normal
         out[row, 3] = fx
@@ -330,30 +418,30 @@ def step_kernel(
         out[row, 8] = u_rd - rx_res * (fx - fx_prev) / dt - 0.5 * vx * rx_slope * fx + u_cross_d
         out[row, 9] = a_m
         out[row, 10] = b_m
-        out[row, 11] = state[8]
-        out[row, 12] = state[9]
-        out[row, 13] = state[10]
-        out[row, 14] = state[11]
-        out[row, 15] = state[12]
-        out[row, 16] = state[13]
+        out[row, 11] = state[ST_TORQUE_WORK]
+        out[row, 12] = state[ST_MOVING_CONTACT_WORK]
+        out[row, 13] = state[ST_TRACK_DAMPING]
+        out[row, 14] = state[ST_SUSPENSION_DAMPING]
+        out[row, 15] = state[ST_CONTACT_DISSIPATION]
+        out[row, 16] = state[ST_FRICTIONAL_WORK]
         out[row, 17] = kin
         out[row, 18] = pot
         out[row, 19] = om
-        out[row, 20] = state[15]
+        out[row, 20] = state[ST_SPEED_CONSTRAINT_WORK]
         out[row, 21] = fy
         out[row, 22] = u_ad
         out[row, 23] = u_rd - u_ad
-        state[17] = fx
+        state[ST_FX_PREV] = fx
         # --- symplectic Euler update
         for k in range(m):
             qd[k] += dt * (force_q[k] - omega2[k] * q[k] - cqd[k])
             q[k] += dt * qd[k]
-        state[3] = zwd + dt * acc_w
-        state[5] = zsd + dt * acc_s
-        state[7] = om + dt * acc_om
-        state[1] = vx + dt * acc_x
-        state[2] = zw + dt * state[3]
-        state[4] = zs + dt * state[5]
-        state[6] += dt * state[7]
-        state[0] = xc + dt * state[1]
-        state[14] += dt
+        state[ST_WHEEL_ZD] = zwd + dt * acc_w
+        state[ST_SPRUNG_ZD] = zsd + dt * acc_s
+        state[ST_WHEEL_OMEGA] = om + dt * acc_om
+        state[ST_SPEED] = vx + dt * acc_x
+        state[ST_WHEEL_Z] = zw + dt * state[ST_WHEEL_ZD]
+        state[ST_SPRUNG_Z] = zs + dt * state[ST_SPRUNG_ZD]
+        state[ST_WHEEL_ANGLE] += dt * state[ST_WHEEL_OMEGA]
+        state[ST_X] = xc + dt * state[ST_SPEED]
+        state[ST_TIME] += dt

@@ -66,7 +66,21 @@ from ..contact.fastsim import fastsim
 from ..contact.hertz import HertzContact
 from ..contact.kalker import kalker_coefficients
 from ..models.vehicle import VehicleParameters
-from ._transient_kernels import N_OUT, N_STATE, step_kernel
+from ..contact.fastsim_transient import TransientPatch
+from ._transient_kernels import (
+    CONTACT_STEADY,
+    CONTACT_TRANSIENT,
+    N_OUT,
+    N_STATE,
+    ST_FX_PREV,
+    ST_NORMAL_PREV,
+    ST_SPEED,
+    ST_SPRUNG_Z,
+    ST_WHEEL_OMEGA,
+    ST_WHEEL_Z,
+    ST_X,
+    step_kernel,
+)
 
 #: Names of the per-step output columns (units in the names).
 OUT_COLUMNS = (
@@ -312,6 +326,9 @@ class ContactParameters:
     poisson_ratio: float
     grid_nx: int = 32
     grid_ny: int = 16
+    #: Spacing of the rail material points that carry the non-steady patch state, m
+    #: (0.25 mm: a 13 mm patch holds about 50; steady force within 0.2 % of a fine FASTSIM).
+    material_step_m: float = 0.25e-3
 
     def kalker(self) -> tuple[float, float, float]:
         # a/b of a Hertz patch does not depend on the load, so the
@@ -399,9 +416,12 @@ def simulate(
     dt_s: float,
     wear_grid: WearGrid | None = None,
     progress: Callable[[float, str], None] | None = None,
-    should_stop: Callable[[], bool] | None = None,
+    stop_check: Callable[[], None] | None = None,
     chunk_steps: int = 2000,
     hold_speed: bool = True,
+    start: str = "moving",
+    tangential_contact: str = "fastsim-steady",
+    torque_ramp_s: float = 0.0,
 ) -> TransientResult:
     """Roll the wheel from ``x_start_m`` over ``run_length_m`` at ``speed_m_per_s``.
 
@@ -411,9 +431,26 @@ def simulate(
     resistance balance the traction, as on a train cruising at 140 km/h; without
     it the creep force accelerates the vehicle's whole mass (over a 30 ms run
     the difference is about 0.04 m/s). ``progress(fraction, phase)`` is called
-    after every chunk and ``should_stop()`` checked (raising
-    :class:`railcorr.studies.StudyCancelled` through ``check_stop``).
+    after every chunk and ``stop_check()`` called, which raises to stop the run
+    (the studies pass one that raises ``StudyCancelled``; the solver does not
+    know about studies).
+
+    ``start`` (see the module docstring): ``"moving"`` starts from the
+    quasi-static moving state with the set traction; ``"paper"`` from static
+    equilibrium under the wheel load with the rail at rest, the wheel turning
+    at V / R and the driving torque applied at t = 0 (a step, or a linear ramp
+    over ``torque_ramp_s``). ``tangential_contact``: ``"fastsim-steady"``
+    (steady FASTSIM at every step) or ``"fastsim-transient"`` (the non-steady
+    simplified theory, :mod:`railcorr.contact.fastsim_transient`).
     """
+    if start not in ("moving", "paper"):
+        raise ValueError(f"start: must be 'moving' or 'paper' (got {start!r})")
+    if tangential_contact not in ("fastsim-steady", "fastsim-transient"):
+        raise ValueError(f"tangential_contact: must be 'fastsim-steady' or 'fastsim-transient' (got {tangential_contact!r})")
+    if torque_ramp_s < 0.0:
+        raise ValueError(f"torque_ramp_s: must be >= 0 (got {torque_ramp_s!r})")
+    paper = start == "paper"
+    transient_contact = tangential_contact == "fastsim-transient"
     n_steps = int(np.ceil(run_length_m / (speed_m_per_s * dt_s)))
     if track.x_grid_m[0] > x_start_m or track.x_grid_m[-1] < x_start_m + run_length_m:
         raise ValueError("the track reduction's grid must cover the whole run")
@@ -422,7 +459,9 @@ def simulate(
         wear_grid = WearGrid(x_start_m, 0.5e-3, int(run_length_m / 0.5e-3) + 1, np.linspace(-b_static, b_static, 11))
     g = vehicle.gravity_m_per_s2
     load = vehicle.static_wheel_load_n
-    fx0 = vehicle.driving_torque_n_m / vehicle.wheel_radius_m
+    # the moving start carries the set traction from the first step; the
+    # paper's start has none yet (the torque is applied at t = 0)
+    fx0 = 0.0 if paper else vehicle.driving_torque_n_m / vehicle.wheel_radius_m
     xi0 = steady_creepage(contact, load, fx0, speed_m_per_s, vehicle.nominal_spin_per_m)
 
     # --- static equilibrium of the reduced track under the static contact forces
@@ -438,6 +477,7 @@ def simulate(
         q = (-load * sz0 - fx0 * sx0) / track.omega2
     else:
         q = np.zeros(0)
+    c11, c22, c23 = contact.kalker()
     residual = track.residual_z
     residual_x = track.residual_x
     # Quasi-static moving-load velocities q' = V dq_static/dX: a deflection
@@ -446,12 +486,13 @@ def simulate(
     # from rest instead (q' = 0) leaves the steady surface velocity to build
     # up after the start, a creepage jump of order h w'' that the wheel's
     # rotation takes several centimetres of rolling to absorb.
-    if m:
+    # The paper's start (2.1.1) has the rail at rest: q' = 0.
+    if m and not paper:
         szd0 = (track.shapes_z[i + 1] - track.shapes_z[i]) / h
         sxd0 = (track.shapes_x[i + 1] - track.shapes_x[i]) / h
         qd = speed_m_per_s * (-load * szd0 - fx0 * sxd0) / track.omega2
     else:
-        qd = np.zeros(0)
+        qd = np.zeros(m)
     rx_slope0 = (residual_x[i + 1] - residual_x[i]) / h
     residual_xz = track.residual_xz
     residual_xz_d2 = track.residual_xz_d2
@@ -459,20 +500,23 @@ def simulate(
     rxzd0 = (1 - t) * residual_xz_d2[i] + t * residual_xz_d2[i + 1]
     # rail surface velocity at the contact (as the kernel's output column)
     surface0 = float(sx0 @ qd) - 0.5 * speed_m_per_s * rx_slope0 * fx0 - speed_m_per_s * load * rxzd0
+    if paper:
+        surface0 = 0.0  # the rail at rest (the wheel turns at V / R: no creepage of its own)
     r0 = (1 - t) * residual[i] + t * residual[i + 1]
     w_r0 = float(sz0 @ q) - r0 * load - rxz0 * fx0
     delta0 = contact.hertz.approach_m(load)
     state = np.zeros(N_STATE)
-    state[0] = x_start_m
-    state[1] = speed_m_per_s
-    state[2] = w_r0 - delta0
-    state[4] = state[2] + vehicle.static_spring_extension_m
+    state[ST_X] = x_start_m
+    state[ST_SPEED] = speed_m_per_s
+    state[ST_WHEEL_Z] = w_r0 - delta0
+    state[ST_SPRUNG_Z] = state[ST_WHEEL_Z] + vehicle.static_spring_extension_m
     # the wheel spins so that, with that rail surface velocity, the creepage
     # is the steady one of the set traction
-    state[7] = (speed_m_per_s * (1.0 - xi0) - surface0) / vehicle.wheel_radius_m
-    state[16] = load
-    state[17] = fx0
-    c11, c22, c23 = contact.kalker()
+    state[ST_WHEEL_OMEGA] = (speed_m_per_s * (1.0 - xi0) - surface0) / vehicle.wheel_radius_m
+    if paper:
+        state[ST_WHEEL_OMEGA] = speed_m_per_s / vehicle.wheel_radius_m
+    state[ST_NORMAL_PREV] = load
+    state[ST_FX_PREV] = fx0
     shape = (contact.grid_ny, contact.grid_nx)
     px, py, pz, sxs, sys_, cx, cy = (np.zeros(shape) for _ in range(7))
     carea = np.zeros(contact.grid_ny)
@@ -480,12 +524,32 @@ def simulate(
     density = np.zeros(shape)
     work = np.zeros((len(wear_grid.y_m), wear_grid.count))
     out = np.zeros((n_steps, N_OUT))
+    a_static = contact.hertz.semi_axes_m(load)[0]
+    patch = TransientPatch(contact.grid_ny, contact.material_step_m, x_start_m - 0.05, 3.0 * a_static)
+    if transient_contact:
+        b_static = contact.hertz.semi_axes_m(load)[1]
+        travel = speed_m_per_s * dt_s
+        spin0 = vehicle.nominal_spin_per_m * (1.0 - xi0)
+        if paper:
+            # the wheel stands on the rail: the points in the patch hold no
+            # tangential displacement yet (state zero over the static patch)
+            patch.step(x_start_m, 0.0, dt_s, a_static, b_static, load, contact.friction_coefficient, 0.0, 0.0,
+                       0.0, contact.shear_modulus_pa, c11, c22, c23)
+            patch.ux[:] = 0.0
+            patch.uy[:] = 0.0
+        else:
+            # roll the patch alone at the start creepage until it is renewed:
+            # the steady state the moving start assumes
+            x_pre = x_start_m - 2.5 * a_static
+            while x_pre < x_start_m - 0.5 * travel:
+                x_pre += travel
+                patch.step(x_pre, travel, dt_s, a_static, b_static, load, contact.friction_coefficient, xi0, 0.0,
+                           spin0, contact.shear_modulus_pa, c11, c22, c23)
+    state0_omega = float(state[ST_WHEEL_OMEGA])
     done = 0
     while done < n_steps:
-        if should_stop is not None:
-            from ..studies import check_stop
-
-            check_stop(should_stop)
+        if stop_check is not None:
+            stop_check()
         chunk = min(chunk_steps, n_steps - done)
         step_kernel(
             chunk, dt_s,
@@ -500,6 +564,9 @@ def simulate(
             q, qd, state,
             wear_grid.x0_m, wear_grid.dx_m, np.asarray(wear_grid.y_m, dtype=float), work,
             out, done, hold_speed,
+            CONTACT_TRANSIENT if transient_contact else CONTACT_STEADY, float(torque_ramp_s) if paper else 0.0,
+            patch.x_ref_m, patch.dmat_m, patch.ux, patch.uy, patch.klo, patch.khi, patch.ux_new, patch.uy_new,
+            patch.klo_new, patch.khi_new, patch.dep_lo, patch.dwork,
         )
         done += chunk
         if progress is not None:
@@ -508,5 +575,6 @@ def simulate(
     rx0 = (1 - t) * residual_x[i] + t * residual_x[i + 1]
     initial = {"creepage": xi0, "approach_m": delta0, "rail_z_m": w_r0, "static_load_n": load,
                "residual_flexibility_m_per_n": float(r0), "residual_flexibility_x_m_per_n": float(rx0),
-               "rail_surface_x_velocity_m_per_s": surface0}
+               "rail_surface_x_velocity_m_per_s": surface0, "wheel_angular_speed_rad_per_s": float(state0_omega),
+               "longitudinal_force_n": fx0}
     return TransientResult(columns, wear_grid, work, initial, n_steps, dt_s)
