@@ -47,9 +47,24 @@ def cmd_run(args: argparse.Namespace) -> int:
         if args.progress:
             print(f"{100 * fraction:5.1f} %  {phase}", file=sys.stderr, flush=True)
 
+    formats = None
+    if args.formats is not None:
+        from .export_files import parse_formats
+
+        try:
+            formats = parse_formats(args.formats)
+        except ValueError as exc:
+            return _fail([{"field": "--formats", "message": str(exc).removeprefix("--formats: ")}])
+        if not args.out:
+            return _fail([{"field": "--formats", "message": "needs --out DIR (where the files go)"}])
     result = run_study(study, progress=report)
     if args.out:
-        result.write(args.out)
+        if formats is None or "npz" in formats or "json" in formats:
+            result.write(args.out)
+        if formats:
+            from .export_files import write_items
+
+            write_items(result.items, args.out, formats, getattr(study, "modal_damping_ratio", None))
     json.dump(result.summary, sys.stdout, indent=2)
     sys.stdout.write("\n")
     return 0
@@ -78,6 +93,11 @@ def build_parser() -> argparse.ArgumentParser:
     run = sub.add_parser("run", help="run a study file and print its JSON summary")
     run.add_argument("study", help="study JSON file (see examples/)")
     run.add_argument("--out", help="also write every result array (.npz) and its metadata (.json) here")
+    run.add_argument(
+        "--formats",
+        help="with --out: comma-separated file formats, of csv, uff, npz, json (default npz,json): "
+        "CSV with 'name [unit]' headers, UFF 58 (FRFs, coherence, time signals, spectra) and 15 + 55 (modes)",
+    )
     run.add_argument("--progress", action="store_true", help="print progress to stderr")
     run.set_defaults(func=cmd_run)
 

@@ -271,7 +271,7 @@ def run(study: Any, progress: Progress, should_stop: ShouldStop) -> StudyResult:
                 "description": "ODS by paper Eq. 3: Im of the Eq. 2 receptance in the excited direction at every position.",
             },
         ),
-        modes_item(model, modal),
+        _with_damping(modes_item(model, modal), study.modal_damping_ratio),
         _signals_item(records, model, study, positions, exc_index),
         ResultItem(
             name="peaks",
@@ -283,12 +283,19 @@ def run(study: Any, progress: Progress, should_stop: ShouldStop) -> StudyResult:
     return StudyResult(summary=summary, items=items)
 
 
+def _with_damping(item: ResultItem, damping_ratio: float) -> ResultItem:
+    """The modes item with the modal damping ratio the FRFs used (written to UFF 55 and the modes CSV)."""
+    item.meta["modal_damping_ratio"] = float(damping_ratio)
+    return item
+
+
 def _signals_item(records, model, study, positions, exc_index) -> ResultItem:
     """First impact only, float32: force and the accelerations in the excited
     direction at every position plus the other two at the hammer point."""
     P = positions.size
     acc = records.acceleration_m_per_s2[0]
-    arrays = {"time_s": records.time_s.astype(np.float32), "force_n": records.force_n[0].astype(np.float32)}
+    # Time in float64: float32 would store dt = 1/51200 s as 1.9531249563e-05 s.
+    arrays = {"time_s": records.time_s.astype(np.float64), "force_n": records.force_n[0].astype(np.float32)}
     d_index = DIRECTIONS.index(study.direction)
     for i in range(P):
         arrays[f"acceleration_p{i + 1:02d}_{study.direction}_m_per_s2"] = acc[d_index * P + i].astype(np.float32)
@@ -302,6 +309,6 @@ def _signals_item(records, model, study, positions, exc_index) -> ResultItem:
         meta={
             "axis": "time_s",
             "columns": [k for k in arrays if k != "time_s"],
-            "description": "First simulated impact (anti-alias filtered, sampled), float32.",
+            "description": "First simulated impact (anti-alias filtered, sampled); signals float32, time float64.",
         },
     )
