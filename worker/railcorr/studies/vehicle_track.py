@@ -323,6 +323,17 @@ def run(study, progress: Progress, should_stop: ShouldStop) -> StudyResult:
     return StudyResult(summary=summary, items=items)
 
 
+def _substep(progress: Progress, index: int, count: int, label: str) -> Progress:
+    """Progress of constraint ``index`` of ``count``, its phase named: "type-II (2 of 3): time stepping 40 %"."""
+    inner = scaled(progress, index / count, (index + 1) / count)
+
+    def report(fraction: float, phase: str) -> None:
+        pct = round(100 * min(max(fraction, 0.0), 1.0))
+        inner(fraction, f"{label} ({index + 1} of {count}): {phase} {pct} %")
+
+    return report
+
+
 def run_comparison(study, progress: Progress, should_stop: ShouldStop) -> StudyResult:
     """Kind ``constraint_comparison``: the same run under each longitudinal constraint, ranked."""
     results = []
@@ -333,7 +344,7 @@ def run_comparison(study, progress: Progress, should_stop: ShouldStop) -> StudyR
         check_stop(should_stop)
         label = _constraint_label(constraint)
         spec = study.model.model_copy(update={"longitudinal": constraint})
-        parts = simulate_track(study, spec, scaled(progress, i / count, (i + 1) / count), should_stop)
+        parts = simulate_track(study, spec, _substep(progress, i, count, label), should_stop)
         blocks = parts["blocks"]
         results.append({"constraint": label, "diagnosis": blocks["diagnosis"],
                         "longitudinal_force": blocks["longitudinal_force"],
