@@ -18,15 +18,85 @@ export function isStale(next, current) {
   return false;
 }
 
+/** The state a person reads: "cancelling" between an acknowledged cancel and the run's end. */
+export function shownStatus(run) {
+  return run.cancel_requested && !FINAL_STATES.has(run.status) ? "cancelling" : run.status;
+}
+
 export function statusBadge(run) {
-  return h(`span.badge.status-${run.status}`, { dataset: { status: run.status } }, run.status);
+  const shown = shownStatus(run);
+  return h(`span.badge.status-${shown}`, { dataset: { status: run.status, shown } }, shown);
+}
+
+/** The inputs that make two runs take about as long: kind, preset, mesh, band, length rolled. */
+export function timingKey(run) {
+  const s = run.spec || {};
+  const m = s.model || s.base?.model || {};
+  return JSON.stringify([run.kind, m.preset, m.element_length_m, m.fidelity, s.fmax_hz, s.mode_fmax_hz, s.run_length_m, s.impact_count,
+    Array.isArray(s.constraints) ? s.constraints.length : null]);
+}
+
+/**
+ * Queue position and time estimates from the runs at hand.
+ * runs: every run known (the list of the queue page). Returns Map id ->
+ * {position, estimate_s, similar, wait_s}: the estimate is the median solver
+ * time of finished, computed (not cached) runs with the same timingKey; the
+ * wait of a queued run adds the remaining estimates of the runs ahead of it
+ * (one worker takes runs in submission order).
+ */
+export function queueEstimates(runs) {
+  const byKey = new Map();
+  for (const r of runs) {
+    if (r.status !== "succeeded" || r.cached || !(r.elapsed_s > 0)) continue;
+    const k = timingKey(r);
+    if (!byKey.has(k)) byKey.set(k, []);
+    byKey.get(k).push(r.elapsed_s);
+  }
+  const median = (v) => {
+    const a = [...v].sort((x, y) => x - y);
+    return a.length % 2 ? a[(a.length - 1) / 2] : 0.5 * (a[a.length / 2 - 1] + a[a.length / 2]);
+  };
+  const out = new Map();
+  const estimateOf = (r) => {
+    const similar = byKey.get(timingKey(r)) || [];
+    return { estimate_s: similar.length ? median(similar) : null, similar: similar.length };
+  };
+  let ahead = 0; // seconds of work ahead, unknown estimates counted as 0 (and said so)
+  let unknownAhead = false;
+  for (const r of runs.filter((x) => x.status === "running")) {
+    const e = estimateOf(r);
+    const remaining = e.estimate_s === null ? null : Math.max(0, e.estimate_s - runElapsed(r));
+    out.set(r.id, { ...e, remaining_s: remaining });
+    if (remaining === null) unknownAhead = true;
+    else ahead += remaining;
+  }
+  const queued = runs.filter((x) => x.status === "queued").sort((a, b) => String(a.created_at).localeCompare(String(b.created_at)));
+  queued.forEach((r, i) => {
+    const e = estimateOf(r);
+    out.set(r.id, { ...e, position: i + 1, wait_s: ahead, wait_lower_bound: unknownAhead });
+    if (e.estimate_s === null) unknownAhead = true;
+    else ahead += e.estimate_s;
+  });
+  return out;
+}
+
+/** "2nd in the queue, starts in ~40 s, takes ~1 min (median of 3 similar runs)". */
+export function estimateText(info) {
+  if (!info) return "";
+  const parts = [];
+  if (info.position) parts.push(`#${info.position} in the queue`);
+  if (info.wait_s !== undefined && info.position > 1) parts.push(`starts in ${info.wait_lower_bound ? "more than " : "~"}${fmtDuration(info.wait_s)}`);
+  if (info.remaining_s !== undefined && info.remaining_s !== null) parts.push(`~${fmtDuration(info.remaining_s)} left`);
+  if (info.estimate_s !== null && info.estimate_s !== undefined) parts.push(`takes ~${fmtDuration(info.estimate_s)} (median of ${info.similar} similar run${info.similar > 1 ? "s" : ""})`);
+  else if (info.position || info.remaining_s === null) parts.push("no similar finished run to estimate from");
+  return parts.join(", ");
 }
 
 export function progressBar(run) {
   const pct = Math.round(100 * (run.status === "succeeded" ? 1 : run.progress || 0));
   const bar = h("div.progress", { role: "progressbar", "aria-valuemin": 0, "aria-valuemax": 100, "aria-valuenow": pct, "aria-label": "progress" },
     h(`div.progress-fill.status-${run.status}`, { style: `width: ${pct}%` }));
-  const phase = run.status === "running" || run.status === "queued" ? run.phase || run.status : run.status === "succeeded" ? "done" : run.phase || "";
+  const phase = run.cancel_requested && !FINAL_STATES.has(run.status) ? "cancelling: stops at the next check" : run.status === "running" || run.status === "queued" ? run.phase || run.status : run.status === "succeeded" ? "done" : run.phase || "";
   return h("div.progress-cell", {}, bar, h("span.pct", {}, `${pct} %`), h("span.phase", {}, phase));
 }
 
@@ -37,7 +107,7 @@ export function elapsedText(run) {
 /** Cancel (queued/running) or retry (failed/cancelled); onDone(run) after the server answers. */
 export function runActions(run, onDone, onError = (e) => alert(e.message)) {
   const out = h("span.run-actions");
-  if (!FINAL_STATES.has(run.status)) {
+  if (!FINAL_STATES.has(run.status) && !run.cancel_requested) {
     out.append(h("button.secondary.small.cancel", { type: "button", onclick: async (e) => {
       e.target.disabled = true;
       try { onDone(await api(`/runs/${run.id}/cancel`, { method: "POST" })); } catch (err) { onError(err); e.target.disabled = false; }

@@ -5,6 +5,8 @@ import { h, fmtTime, KIND_LABELS, shortId, fmtDuration } from "../util.js";
 import { statusBadge, annotationEditor, keyParams } from "../runview.js";
 
 const PAGE = 50;
+// [header, sort key]; the server sorts (GET /api/runs?sort=KEY or -KEY).
+const COLUMNS = [["", null], ["Run", null], ["Kind", "kind"], ["State", "status"], ["Owner", "owner"], ["Created", "created_at"], ["Elapsed", "elapsed_s"], ["Parameters", null], ["Tags and notes", null]];
 
 export async function render(view, ctx) {
   const q = ctx.query;
@@ -16,11 +18,13 @@ export async function render(view, ctx) {
   const study = h("select#f-study", {}, h("option", { value: "" }, "any"), ...studies.map((s) => h("option", { value: s.id }, s.name)));
   const after = h("input#f-after", { type: "date" });
   const before = h("input#f-before", { type: "date" });
-  const param = h("input#f-param", { type: "text", placeholder: "model.longitudinal=type-II" });
+  const param = h("input#f-param", { type: "text", placeholder: "speed_kmh>100, model.constraint=3" });
   const text = h("input#f-q", { type: "text" });
   for (const [el, key] of [[kind, "kind"], [status, "status"], [tag, "tag"], [study, "study_id"], [after, "created_after"], [before, "created_before"], [param, "param"], [text, "q"]]) {
-    if (q.get(key)) el.value = q.get(key);
+    if (q.get(key)) el.value = q.getAll(key).join(", ");
   }
+  // Sorting: a column and a direction, kept in the URL with the filters.
+  let sort = q.get("sort") || "-created_at";
   const filters = h(
     "form.card.filters",
     { role: "search" },
@@ -31,11 +35,12 @@ export async function render(view, ctx) {
       field("f-study", "Study", study),
       field("f-after", "Created from", after),
       field("f-before", "Created until", before),
-      field("f-param", "Parameter", param, "PATH=VALUE, e.g. speed_kmh=140"),
+      field("f-param", "Parameters", param, "PATH=VALUE or a range PATH>VALUE, PATH<=VALUE; several separated by commas, e.g. speed_kmh>100, model.constraint=3"),
       field("f-q", "Text in notes or tags", text)),
     h("div.actions", {}, h("button", { type: "submit" }, "Search"), h("button.secondary", { type: "reset" }, "Clear")),
   );
   const tbody = h("tbody");
+  const searchError = h("div.form-error.search-error", { role: "alert", hidden: true });
   const count = h("span.count", { role: "status" });
   const compareBtn = h("button#compare", { type: "button", disabled: true }, "Compare selected");
   const more = h("button.secondary", { type: "button", hidden: true }, "Show more");
@@ -44,9 +49,18 @@ export async function render(view, ctx) {
   view.append(
     h("div.page-head", {}, h("h1", {}, "Archive")),
     filters,
+    searchError,
     h("div.toolbar", {}, count, compareBtn, h("span.help", {}, "Tick two or more runs to overlay their results.")),
     h("div.table-scroll", {}, h("table.data.archive", {},
-      h("thead", {}, h("tr", {}, ...["", "Run", "Kind", "State", "Created", "Elapsed", "Parameters", "Tags and notes"].map((t, i) => h("th", { scope: "col" }, i === 0 ? h("span.sr-only", {}, "Select") : t)))),
+      h("thead", {}, h("tr", {}, ...COLUMNS.map(([t, key]) => {
+        if (!t) return h("th", { scope: "col" }, h("span.sr-only", {}, "Select"));
+        if (!key) return h("th", { scope: "col" }, t);
+        const th = h("th", { scope: "col", dataset: { sort: key } }, h("button.sort", { type: "button", onclick: () => {
+          sort = sort === key ? `-${key}` : sort === `-${key}` ? key : key === "created_at" || key === "elapsed_s" ? `-${key}` : key;
+          load().catch(showError);
+        } }, t));
+        return th;
+      }))),
       tbody)),
     more,
   );
@@ -66,17 +80,45 @@ export async function render(view, ctx) {
     // Whole days in the user's sense: "until" includes that day.
     if (after.value) out.created_after = new Date(`${after.value}T00:00:00`).toISOString();
     if (before.value) out.created_before = new Date(`${before.value}T23:59:59.999`).toISOString();
-    set("param", param.value.trim());
+    const params = param.value.split(",").map((p) => p.trim()).filter(Boolean);
+    if (params.length) out.param = params;
     set("q", text.value.trim());
+    out.sort = sort;
     return out;
+  }
+
+  /** The filters as the page's URL, so a search can be bookmarked or sent (no reload, no new history entry). */
+  function keepInUrl() {
+    const qs = new URLSearchParams();
+    for (const [el, key] of [[kind, "kind"], [status, "status"], [tag, "tag"], [study, "study_id"], [after, "created_after"], [before, "created_before"], [text, "q"]]) if (el.value.trim()) qs.set(key, el.value.trim());
+    for (const p of param.value.split(",").map((x) => x.trim()).filter(Boolean)) qs.append("param", p);
+    if (sort !== "-created_at") qs.set("sort", sort);
+    const hash = `#/archive${qs.toString() ? `?${qs}` : ""}`;
+    if (location.hash !== hash) history.replaceState(null, "", hash);
+  }
+
+  function showError(err) {
+    // The server's own words, next to the filters; the rows of an older search go.
+    const detail = Array.isArray(err.detail) ? err.detail.map((d) => `${d.field}: ${d.message}`).join("; ") : typeof err.detail === "string" ? err.detail : err.message;
+    searchError.textContent = `Search failed: ${detail}`;
+    searchError.hidden = false;
+    tbody.replaceChildren(h("tr", {}, h("td", { colspan: COLUMNS.length }, "No results: the search was refused (see above).")));
+    count.textContent = "";
+    more.hidden = true;
   }
   let loading = 0;
   async function load(append = false) {
     if (!append) offset = 0;
     // A newer search replaces an older one still in flight.
     const mine = ++loading;
+    keepInUrl();
+    for (const th of view.querySelectorAll("th[data-sort]")) {
+      const key = th.dataset.sort;
+      th.setAttribute("aria-sort", sort === key ? "ascending" : sort === `-${key}` ? "descending" : "none");
+    }
     const answer = await api("/runs", { query: query() });
     if (mine !== loading) return;
+    searchError.hidden = true;
     if (!append) tbody.replaceChildren();
     for (const run of answer.items) {
       const box = h("input", { type: "checkbox", "aria-label": `Select run ${shortId(run.id)}`, checked: selected.has(run.id), dataset: { runId: run.id } });
@@ -90,6 +132,7 @@ export async function render(view, ctx) {
         h("td", {}, h("a", { href: `#/runs/${run.id}` }, shortId(run.id)), run.cached ? h("span.tag.cached", {}, "cached") : null),
         h("td", {}, KIND_LABELS[run.kind] || run.kind),
         h("td", {}, statusBadge(run)),
+        h("td.owner", {}, run.owner || "—"),
         h("td", {}, fmtTime(run.created_at)),
         h("td.num", {}, fmtDuration(run.elapsed_s)),
         h("td.small", {}, keyParams(run)),
@@ -98,16 +141,16 @@ export async function render(view, ctx) {
     offset += answer.items.length;
     count.textContent = `${answer.total} run${answer.total === 1 ? "" : "s"} found`;
     more.hidden = offset >= answer.total;
-    if (!answer.total) tbody.append(h("tr", {}, h("td", { colspan: 8 }, "No run matches these filters.")));
+    if (!answer.total) tbody.append(h("tr", {}, h("td", { colspan: COLUMNS.length }, "No run matches these filters.")));
   }
-  more.addEventListener("click", () => load(true));
+  more.addEventListener("click", () => load(true).catch(showError));
   filters.addEventListener("submit", (e) => {
     e.preventDefault();
-    load().catch((err) => (count.textContent = `Search failed: ${typeof err.detail === "string" ? err.detail : err.message}`));
+    load().catch(showError);
   });
-  filters.addEventListener("reset", () => setTimeout(() => load(), 0));
+  filters.addEventListener("reset", () => setTimeout(() => load().catch(showError), 0));
   updateCompare();
-  await load();
+  await load().catch(showError);
   // Sweeps: each is a grid of runs with its own design chart.
   const sweeps = await api("/sweeps").catch(() => []);
   if (sweeps.length) {

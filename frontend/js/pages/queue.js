@@ -2,7 +2,7 @@
 // live by the team's event stream (GET /api/events).
 import { api, subscribe } from "../api.js";
 import { h, fmtTime, KIND_LABELS, shortId, FINAL_STATES } from "../util.js";
-import { statusBadge, progressBar, elapsedText, runActions, isStale } from "../runview.js";
+import { statusBadge, progressBar, elapsedText, runActions, isStale, queueEstimates, estimateText } from "../runview.js";
 
 export async function render(view) {
   const tbody = h("tbody");
@@ -18,12 +18,13 @@ export async function render(view) {
   );
   const runs = new Map();
   const rows = new Map();
+  let estimates = new Map();
   const rowFor = (run) => {
     const tr = h("tr", { dataset: { runId: run.id, status: run.status } },
       h("td", {}, h("a", { href: `#/runs/${run.id}` }, shortId(run.id)), run.tags?.length ? h("span.tags", {}, run.tags.map((t) => h("span.tag", {}, t))) : null, run.cached ? h("span.tag.cached", {}, "from archive") : null, run.sweep_id ? h("a.tag", { href: `#/sweeps/${run.sweep_id}` }, "sweep") : null),
       h("td", {}, KIND_LABELS[run.kind] || run.kind),
       h("td", {}, statusBadge(run), run.error ? h("div.error.small", { title: run.error }, run.error.slice(0, 120)) : null),
-      h("td", {}, progressBar(run)),
+      h("td", {}, progressBar(run), h("div.estimate.small.muted", {}, estimateText(estimates.get(run.id)))),
       h("td.num.elapsed", {}, elapsedText(run)),
       h("td", {}, fmtTime(run.created_at)),
       h("td", {}, runActions(run, upsert, (err) => showError(err))),
@@ -40,6 +41,12 @@ export async function render(view) {
   function upsert(run) {
     if (isStale(run, runs.get(run.id))) return;
     runs.set(run.id, run);
+    // Positions and estimates change for every queued run when one starts or ends.
+    estimates = queueEstimates([...runs.values()]);
+    for (const [id, tr] of rows) {
+      const cell = tr.querySelector(".estimate");
+      if (cell && id !== run.id) cell.textContent = estimateText(estimates.get(id));
+    }
     const old = rows.get(run.id);
     if (!visible(run)) {
       if (old) old.remove();
