@@ -182,6 +182,9 @@ class RigModel(StrictModel):
             "Rail constraint type of paper Table 1: 1 styrofoam (free rail), 2 rail pads with half-tight "
             "clip 1, 3 rail pads with full-tight clip 1, 4 steel plates with clip 1, 5 steel plates with clip 2."
         ),
+        json_schema_extra={"x-enum-names": {
+            "1": "styrofoam (free rail)", "2": "rail pads, half-tight clip 1", "3": "rail pads, full-tight clip 1",
+            "4": "steel plates, clip 1", "5": "steel plates, clip 2"}},
     )
     custom_constraint: CustomRigConstraint | None = Field(
         None, description="Overrides the stiffness and damping of the chosen constraint type at every fastening."
@@ -255,6 +258,8 @@ class HammerStudy(StrictModel):
         ge=1,
         le=TRACK_POSITION_COUNT,
         description="Read-out position hit by the hammer (track: 1-20, rig: 1-10).",
+        # The per-preset bound the validator below enforces, for forms.
+        json_schema_extra={"x-maximum-by-preset": {"paper-track": TRACK_POSITION_COUNT, "paper-rig": RIG_POSITION_COUNT}},
     )
     fmax_hz: float = Field(
         2000.0, gt=0.0, le=RIG_FMAX_LIMIT_HZ, description="Highest frequency of the FRFs, Hz."
@@ -438,6 +443,8 @@ class ConstraintComparisonStudy(RollingStudyBase):
         min_length=1,
         max_length=8,
         description="Longitudinal constraints to compare, in the order reported.",
+        # default_factory does not reach the JSON Schema; forms start from this.
+        json_schema_extra={"default": ["type-I", "type-II", "type-III"]},
     )
 
     @model_validator(mode="after")
