@@ -150,6 +150,9 @@ class NumberWidget extends Widget {
     if (s.exclusiveMinimum !== undefined && value <= s.exclusiveMinimum)
       return `must be greater than ${fmt(s.exclusiveMinimum, 6)}${unit}`;
     if (s.maximum !== undefined && value > s.maximum) return `must be at most ${fmt(s.maximum, 6)}${unit}`;
+    const byPreset = s["x-maximum-by-preset"];
+    const preset = byPreset ? this.form.presetNear(this.path) : null;
+    if (preset && byPreset[preset] !== undefined && value > byPreset[preset]) return `must be at most ${fmt(byPreset[preset], 6)}${unit} for preset ${preset}`;
     if (s.exclusiveMaximum !== undefined && value >= s.exclusiveMaximum)
       return `must be less than ${fmt(s.exclusiveMaximum, 6)}${unit}`;
     return "";
@@ -225,9 +228,14 @@ class EnumWidget extends Widget {
     const id = newId("in");
     const value = initial !== undefined ? initial : schema.default;
     this.select = h("select", { id, name: path, "data-path": path, "aria-describedby": `${this.errorEl.id} ${id}-help` });
-    for (const v of this.values) this.select.append(h("option", { value: String(v) }, String(v)));
+    // Names of coded choices (the rig's constraint types 1-5) from the schema.
+    const names = schema["x-enum-names"] || {};
+    for (const v of this.values) this.select.append(h("option", { value: String(v) }, names[String(v)] ? `${v} — ${names[String(v)]}` : String(v)));
     for (const [v, label] of extraOptions) this.select.append(h("option", { value: v }, label));
-    if (value !== undefined && value !== null && typeof value !== "object") this.select.value = String(value);
+    // A value this field does not offer (carried over from another kind) falls back to the default.
+    const offered = (v) => v !== undefined && v !== null && typeof v !== "object" && this.values.some((x) => String(x) === String(v));
+    if (offered(value)) this.select.value = String(value);
+    else if (offered(schema.default)) this.select.value = String(schema.default);
     this.select.addEventListener("change", () => {
       this.validate();
       if (onChange) onChange(this.select.value);
@@ -300,7 +308,7 @@ class DiscriminatedWidget extends Widget {
     // Keep the order of oneOf (pydantic's order is the schema author's).
     const order = (schema.oneOf || []).map((o) => Object.keys(this.mapping).find((t) => this.mapping[t] === o.$ref));
     this.tags = order.filter(Boolean).length === tags.length ? order : tags;
-    const initialTag = initial && initial[this.prop] ? initial[this.prop] : this.defaultTag(schema);
+    const initialTag = initial && initial[this.prop] && this.mapping[initial[this.prop]] ? initial[this.prop] : this.defaultTag(schema);
     const id = newId("in");
     const tagPath = path ? `${path}.${this.prop}` : this.prop;
     this.select = h("select", { id, name: tagPath, "data-path": tagPath });
@@ -309,7 +317,16 @@ class DiscriminatedWidget extends Widget {
       this.select.append(h("option", { value: tag }, form.tagLabel(this.prop, tag, branch)));
     }
     this.select.value = initialTag;
-    this.select.addEventListener("change", () => this.show(this.select.value));
+    // A switch of kind (or preset) keeps what was typed in the fields both branches have.
+    this.select.addEventListener("change", () => {
+      let typed;
+      try {
+        typed = this.branch ? this.branch.getValue() : undefined;
+      } catch {
+        typed = undefined;
+      }
+      this.show(this.select.value, typed ? { ...typed, [this.prop]: this.select.value } : undefined);
+    });
     const label = h("label", { for: id }, form.discriminatorLabel(this.prop, schema, name));
     this.branchHolder = h("div.branch");
     this.helpEl = h("div.help");
@@ -679,7 +696,9 @@ function fieldWrapper(id, schema, name, unit, input, errorEl, required) {
   const bounds = [];
   if (schema.minimum !== undefined) bounds.push(`≥ ${fmt(schema.minimum, 6)}`);
   if (schema.exclusiveMinimum !== undefined) bounds.push(`> ${fmt(schema.exclusiveMinimum, 6)}`);
-  if (schema.maximum !== undefined) bounds.push(`≤ ${fmt(schema.maximum, 6)}`);
+  const byPreset = schema["x-maximum-by-preset"];
+  if (byPreset) bounds.push(Object.entries(byPreset).map(([p, m]) => `≤ ${fmt(m, 6)} on ${p}`).join(", "));
+  else if (schema.maximum !== undefined) bounds.push(`≤ ${fmt(schema.maximum, 6)}`);
   if (schema.exclusiveMaximum !== undefined) bounds.push(`< ${fmt(schema.exclusiveMaximum, 6)}`);
   const hint = [def, bounds.join(", ")].filter(Boolean).join("; ");
   return h(
@@ -759,6 +778,16 @@ export class SchemaForm {
   }
   getValue() {
     return this.top.getValue();
+  }
+  /** The model preset that applies to a field path ("base.excitation_position" -> value of "base.model.preset"). */
+  presetNear(path) {
+    const parts = path.split(".");
+    for (let n = parts.length - 1; n >= 0; n--) {
+      const prefix = parts.slice(0, n).join(".");
+      const el = this.el.querySelector(`[data-path="${prefix ? `${prefix}.` : ""}model.preset"]`);
+      if (el) return el.value;
+    }
+    return null;
   }
   /** Client checks on every field; focuses the first bad one. Returns the count. */
   validate() {

@@ -27,10 +27,12 @@ export async function render(view, ctx) {
   const [schema, presets, studies] = await Promise.all([loadSchema(), loadPresets(), api("/studies").catch(() => [])]);
   const presetText = Object.fromEntries(presets.map((p) => [p.preset, p.description]));
   let initial;
+  let source = null; // the run "Edit as new" started from: its tags, notes and study come along
   const from = ctx.query.get("from");
   if (from) {
     try {
-      initial = (await api(`/runs/${encodeURIComponent(from)}`)).spec;
+      source = await api(`/runs/${encodeURIComponent(from)}`);
+      initial = source.spec;
     } catch {
       initial = undefined;
     }
@@ -51,8 +53,10 @@ export async function render(view, ctx) {
   const newStudyName = h("input#new-study", { type: "text", placeholder: "name of the new study" });
   const newStudyField = h("div.field", { hidden: true }, h("label", { for: "new-study" }, "New study name"), newStudyName);
   studySel.addEventListener("change", () => (newStudyField.hidden = studySel.value !== "__new__"));
-  const tags = h("input#tags", { type: "text", placeholder: "e.g. baseline, rig", "aria-describedby": "tags-help" });
+  const tags = h("input#tags", { type: "text", placeholder: "e.g. baseline, rig", "aria-describedby": "tags-help", value: source?.tags?.join(", ") || null });
   const notes = h("textarea#notes", { rows: 2 });
+  notes.value = source?.notes || "";
+  if (source?.study_id && studies.some((s) => s.id === source.study_id)) studySel.value = source.study_id;
   const fresh = h("input#fresh", { type: "checkbox" });
   const status = h("div.submit-status", { role: "status", "aria-live": "polite" });
   const submit = h("button#submit", { type: "submit" }, "Submit study");
@@ -84,7 +88,14 @@ export async function render(view, ctx) {
     if (el.querySelector("details").open) preview.textContent = JSON.stringify(form.getValue(), null, 2);
   });
 
+  // The comparison replaces model.longitudinal by each of its constraints: that field would only mislead.
+  function hideReplaced() {
+    const kindNow = form.getValue().kind;
+    const field = form.el.querySelector('[data-path="model.longitudinal"]')?.closest(".field, .enum-or-custom");
+    if (field) field.hidden = kindNow === "constraint_comparison";
+  }
   function refreshSuggestions() {
+    hideReplaced();
     const grid = form.gridWidget && form.gridWidget();
     if (grid) grid.setSuggestions(form.leafPaths("base."));
   }
