@@ -65,6 +65,67 @@ def cmd_run(args: argparse.Namespace) -> int:
             from .export_files import write_items
 
             write_items(result.items, args.out, formats, getattr(study, "modal_damping_ratio", None))
+        if study.kind == "hammer":
+            _write_time_uff(result, args.out)
+    json.dump(result.summary, sys.stdout, indent=2)
+    sys.stdout.write("\n")
+    return 0
+
+
+def _write_time_uff(result, out_dir: str) -> None:
+    """DIR/time_signals.uff: UFF 58 time records of the force and every response of every impact.
+
+    Node / direction numbering as the FRF export (position number, 1/2/3 =
+    x/y/z, reference = the hammer point); ``railcorr import`` reads it back.
+    """
+    from .measurement.uff_io import write_time_uff
+
+    records = getattr(result, "impact_records", None)
+    frf = result.item("frf")
+    if records is None:
+        return
+    write_time_uff(
+        Path(out_dir) / "time_signals.uff", records.force_n, records.acceleration_m_per_s2,
+        records.sample_rate_hz, frf.meta["rows"], frf.meta["reference"],
+    )
+
+
+def cmd_import(args: argparse.Namespace) -> int:
+    """Process a measured hammer test (UFF 58, CSV with units, .npz) as a ``measurement`` run."""
+    from .measurement.records import MeasurementError
+    from .schema import MeasurementStudy
+
+    options: dict = {}
+    if args.model_spec:
+        try:
+            data = json.loads(Path(args.model_spec).read_text())
+        except (OSError, json.JSONDecodeError) as exc:
+            return _fail([{"field": "--model-spec", "message": f"cannot read {args.model_spec}: {exc}"}])
+        if isinstance(data, dict) and data.get("kind") == "measurement":
+            options = {k: v for k, v in data.items() if k != "files"}
+        else:
+            options = {"model": data}
+    options.update(kind="measurement", files=[str(f) for f in args.files])
+    if args.name:
+        options["name"] = args.name
+    try:
+        study = MeasurementStudy.model_validate(options)
+    except ValidationError as exc:
+        return _fail(format_validation_error(exc))
+
+    from .studies import run_study
+
+    def report(fraction: float, phase: str) -> None:
+        if args.progress:
+            print(f"{100 * fraction:5.1f} %  {phase}", file=sys.stderr, flush=True)
+
+    try:
+        result = run_study(study, progress=report)
+    except MeasurementError as exc:
+        return _fail([{"field": f"{exc.where}: {exc.field}", "message": exc.message}])
+    if args.out:
+        result.write(args.out)
+        (Path(args.out) / "study.json").write_text(json.dumps(study.model_dump(mode="json"), indent=2))
     json.dump(result.summary, sys.stdout, indent=2)
     sys.stdout.write("\n")
     return 0
@@ -100,6 +161,18 @@ def build_parser() -> argparse.ArgumentParser:
     )
     run.add_argument("--progress", action="store_true", help="print progress to stderr")
     run.set_defaults(func=cmd_run)
+
+    imp = sub.add_parser("import", help="process a measured hammer test (UFF 58, CSV with units, .npz) as a measurement run")
+    imp.add_argument("files", nargs="+", metavar="FILE", help="the test's files (several files make one test)")
+    imp.add_argument("--name", help="name of the test")
+    imp.add_argument(
+        "--model-spec",
+        help="JSON file: the model the test maps onto ({'preset': 'paper-rig', ...}), or a measurement study "
+        "without 'files' (mapping table, windows, checks)",
+    )
+    imp.add_argument("--out", help="write the run's items (.npz + .json) here; a fit reads this folder")
+    imp.add_argument("--progress", action="store_true", help="print progress to stderr")
+    imp.set_defaults(func=cmd_import)
 
     presets = sub.add_parser("presets", help="list the model presets and their defaults")
     presets.set_defaults(func=cmd_presets)

@@ -28,6 +28,8 @@ _RUNNERS = {
     "vehicle_track": "railcorr.studies.vehicle_track",
     "constraint_comparison": "railcorr.studies.vehicle_track",
     "sweep": "railcorr.studies.sweep",
+    "measurement": "railcorr.studies.measurement",
+    "fit": "railcorr.studies.fit",
 }
 
 

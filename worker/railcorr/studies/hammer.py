@@ -280,7 +280,11 @@ def run(study: Any, progress: Progress, should_stop: ShouldStop) -> StudyResult:
         ),
     ]
     progress(1.0, "done")
-    return StudyResult(summary=summary, items=items)
+    result = StudyResult(summary=summary, items=items)
+    # Every impact and every response row (not an item: too large to store);
+    # ``railcorr run --out`` writes them as UFF 58 time data.
+    result.impact_records = records
+    return result
 
 
 def _with_damping(item: ResultItem, damping_ratio: float) -> ResultItem:
