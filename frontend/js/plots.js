@@ -79,14 +79,51 @@ const SEQ = ["#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b", "
 export const color = (i) => SEQ[i % SEQ.length];
 
 // ---------------------------------------------------------------- helpers
+/** Whether a list holds rows (a 2-D array; rows not fetched yet are holes). */
+const isRows = (list) => Array.isArray(list) && list.some((r) => Array.isArray(r));
+
 function complexRow(value, row) {
   if (isComplex(value)) {
-    const re = Array.isArray(value.re[0]) ? value.re[row] : value.re;
-    const im = Array.isArray(value.im[0]) ? value.im[row] : value.im;
+    const re = isRows(value.re) ? value.re[row] : value.re;
+    const im = isRows(value.im) ? value.im[row] : value.im;
+    if (!re || !im) throw new Error(`response row ${row + 1} is not loaded`);
     return { re, im };
   }
-  const re = Array.isArray(value[0]) ? value[row] : value;
+  const re = isRows(value) ? value[row] : value;
+  if (!re) throw new Error(`response row ${row + 1} is not loaded`);
   return { re, im: re.map(() => 0) };
+}
+
+/**
+ * An FRF item fetched with only some response rows (meta.rows_sent) gets its
+ * 2-D arrays spread to their true row indices, holes elsewhere; rows fetched
+ * later are merged with mergeRows.
+ */
+export function spreadRows(item) {
+  const sent = item.meta?.rows_sent;
+  const count = Array.isArray(item.meta?.rows) ? item.meta.rows.length : null;
+  if (!Array.isArray(sent) || count === null) return item;
+  const spread = (list) => {
+    const out = new Array(count).fill(null);
+    sent.forEach((r, k) => (out[r] = list[k]));
+    return out;
+  };
+  for (const [k, v] of Object.entries(item.arrays)) {
+    if (isComplex(v) && isRows(v.re)) item.arrays[k] = { re: spread(v.re), im: spread(v.im) };
+    else if (isRows(v)) item.arrays[k] = spread(v);
+  }
+  item.rowsLoaded = new Set(sent);
+  return item;
+}
+
+export function mergeRows(item, part) {
+  const sent = part.meta?.rows_sent || [];
+  for (const [k, v] of Object.entries(part.arrays)) {
+    const into = item.arrays[k];
+    if (isComplex(v) && isRows(v.re) && isComplex(into)) sent.forEach((r, j) => ((into.re[r] = v.re[j]), (into.im[r] = v.im[j])));
+    else if (isRows(v) && Array.isArray(into)) sent.forEach((r, j) => (into[r] = v[j]));
+  }
+  for (const r of sent) item.rowsLoaded?.add(r);
 }
 
 /** |H| in dB re 1 m/N, phase in degrees. */
@@ -112,7 +149,7 @@ export function frfCurves(item, row, column) {
   }
   let coherence = null;
   if (item.arrays.coherence) {
-    const c = Array.isArray(item.arrays.coherence[0]) ? item.arrays.coherence[row] : item.arrays.coherence;
+    const c = isRows(item.arrays.coherence) ? item.arrays.coherence[row] : item.arrays.coherence;
     coherence = c.filter((_, i) => keep[i]);
   }
   return { x, mag, phase, coherence };
@@ -123,7 +160,7 @@ function rowsOf(item) {
   if (Array.isArray(rows) && rows.length) return rows;
   const key = Object.keys(item.arrays).find((k) => k.startsWith("receptance"));
   const value = item.arrays[key];
-  const n = isComplex(value) ? (Array.isArray(value.re[0]) ? value.re.length : 1) : 1;
+  const n = isComplex(value) ? (isRows(value.re) ? value.re.length : 1) : 1;
   return Array.from({ length: n }, (_, i) => ({ position: i + 1, direction: "" }));
 }
 
@@ -243,7 +280,7 @@ function renderFrf(card, item, ctx = {}) {
     };
     if (hasCoherence) {
       // Coherence under the magnitude, on the same frequency axis: where it drops, the FRF is not to be trusted.
-      const c = Array.isArray(item.arrays.coherence[0]) ? item.arrays.coherence[index] : item.arrays.coherence;
+      const c = isRows(item.arrays.coherence) ? item.arrays.coherence[index] : item.arrays.coherence;
       top.push({ x, y: c.filter((_, i) => keep[i]), type: "scatter", mode: "lines", name: `coherence γ², ${label}`, yaxis: "y2", line: { color: color(2), width: 1 } });
       layout.yaxis2 = { title: { text: "γ² (-)" }, domain: [0, 0.2], range: [0, 1.05], anchor: "x" };
       mag.dataset.coherence = "below";

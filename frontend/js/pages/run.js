@@ -3,7 +3,7 @@
 import { api, subscribe, apiUrl } from "../api.js";
 import { h, fmtTime, fmtDuration, KIND_LABELS, shortId, FINAL_STATES } from "../util.js";
 import { statusBadge, progressBar, elapsedText, runActions, annotationEditor, isStale, keyParams } from "../runview.js";
-import { renderItem, plotDiv, draw, color, signalGroups } from "../plots.js";
+import { renderItem, plotDiv, draw, color, signalGroups, spreadRows, mergeRows } from "../plots.js";
 import { withUnit, nameUnit } from "../util.js";
 
 const TYPE_TITLES = { frf: "Frequency response functions", ods: "Operational deflection shapes", modes: "Modes", signals: "Signals along the rail", spectrum: "Spectrum", table: "Table" };
@@ -98,10 +98,11 @@ export async function render(view, ctx) {
       const card = h("section.card.result", { dataset: { item: entry.name, type: entry.type } }, h("h2", {}, entry.name === "summary" ? "Summary" : `${TYPE_TITLES[entry.type] || entry.type}: ${entry.name.replace(/_/g, " ")}`));
       results.append(card);
       try {
-        const item = await api(`/runs/${run.id}/results/${encodeURIComponent(entry.name)}`, { query: { format: "json" } });
+        const item = await api(`/runs/${run.id}/results/${encodeURIComponent(entry.name)}`, { query: displayQuery(entry) });
         if (mine !== generation) return;
+        if (entry.type === "frf") spreadRows(item);
         loaded.set(entry.name, { ...item, name: entry.name, type: entry.type, card });
-        await renderItem(card, item, { run, entry });
+        await renderItem(card, item, { run, entry, ensureRow: (it, row) => ensureRow(entry, it, row) });
         // npy is one array per file: one link per array.
         const cell = downloads.querySelector(`td.formats[data-item="${CSS.escape(entry.name)}"]`);
         if (cell && entry.formats.includes("npy")) cell.replaceChildren(...downloadLinks(run, entry, Object.keys(item.arrays || {})));
@@ -111,6 +112,24 @@ export async function render(view, ctx) {
     }
     results.append(h("section.card", {}, downloads));
     overlayVariants(loaded);
+  }
+
+  /**
+   * What the page asks for, to draw (the downloads stay complete): an FRF
+   * item's reference response only (others when chosen), long signals
+   * thinned to about 2,000 points by a min/max envelope (peaks kept).
+   */
+  function displayQuery(entry) {
+    // view=display: values to 7 significant digits (a plot shows 3 or 4).
+    if (entry.type === "frf") return { format: "json", view: "display", rows: "reference" };
+    if (entry.type === "signals") return { format: "json", view: "display", max_points: 2000 };
+    return { format: "json", view: "display" };
+  }
+
+  async function ensureRow(entry, item, row) {
+    if (!item.rowsLoaded || item.rowsLoaded.has(row)) return;
+    const part = await api(`/runs/${run.id}/results/${encodeURIComponent(entry.name)}`, { query: { format: "json", view: "display", rows: String(row) } });
+    mergeRows(item, part);
   }
 
   /**
