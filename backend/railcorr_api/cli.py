@@ -6,12 +6,15 @@ package is installed.
 * ``railcorr serve [--host H] [--port P] [--data-dir D] [--open] [--no-worker]``
   — embedded mode: SQLite and the Celery filesystem transport under ``D``,
   migrations applied, a local team/user/token created on first start (the
-  token is printed and written to ``D/token``), one worker process started
-  beside the API (it dies with the server), the dashboard at ``http://H:P/``.
+  token is written to ``D/token``, never printed), one worker process started
+  beside the API (it dies with the server; a worker that dies on its own is
+  restarted with back-off), the dashboard at ``http://H:P/``.
 * ``railcorr admin create-token --team NAME [--user U] [--data-dir D | --database-url U]``
   prints a new token for that team (team and user created when new).
 * ``railcorr admin migrate [--data-dir D | --database-url U]`` — ``alembic upgrade head``.
 * ``railcorr admin reap`` — requeue or fail the runs of dead workers once.
+* ``railcorr admin list-tokens`` — every token: id, prefix, team, user, last use, revoked.
+* ``railcorr admin revoke-token (--id N | --prefix rc_XXXXXXX)`` — revoke a token and end its sessions.
 """
 
 from __future__ import annotations
@@ -88,19 +91,70 @@ def stop_worker(proc: subprocess.Popen, grace_s: float = 10.0) -> None:
         pass
 
 
+class WorkerSupervisor:
+    """Keeps one worker process alive beside the embedded server.
+
+    A worker that exits (crash, ``kill -9``, out of memory) is started again
+    after a back-off of 0.5 s, doubled on every quick death up to
+    ``max_backoff_s``; a worker that ran for a minute resets it. Its runs
+    are recovered by the reaper (stale heartbeat), so nothing is lost.
+    """
+
+    def __init__(self, settings, log_path: Path, max_backoff_s: float = 30.0):
+        self.settings, self.log_path, self.max_backoff_s = settings, log_path, max_backoff_s
+        self.proc: subprocess.Popen | None = None
+        self.restarts = 0
+        self._halt = threading.Event()
+        self._thread = threading.Thread(target=self._watch, daemon=True, name="railcorr-worker-supervisor")
+
+    def start(self) -> None:
+        self.proc = start_worker(self.settings, parent_pid=os.getpid(), log_path=self.log_path)
+        self._thread.start()
+
+    def _watch(self) -> None:
+        backoff = 0.5
+        started = time.monotonic()
+        while not self._halt.wait(0.5):
+            proc = self.proc
+            if proc is None or proc.poll() is None:
+                if time.monotonic() - started > 60:
+                    backoff = 0.5
+                continue
+            print(f"worker pid {proc.pid} exited with {proc.returncode}; restarting in {backoff:g} s", flush=True)
+            try:  # its pool children too (they are in its process group)
+                os.killpg(proc.pid, signal.SIGKILL)
+            except (ProcessLookupError, PermissionError):
+                pass
+            if self._halt.wait(backoff):
+                return
+            backoff = min(backoff * 2, self.max_backoff_s)
+            started = time.monotonic()
+            self.proc = start_worker(self.settings, parent_pid=os.getpid(), log_path=self.log_path)
+            self.restarts += 1
+            print(f"worker pid {self.proc.pid} started (restart {self.restarts})", flush=True)
+
+    def stop(self) -> None:
+        self._halt.set()
+        if self.proc is not None:
+            stop_worker(self.proc)
+
+
 def cmd_serve(args: argparse.Namespace) -> int:
     settings = _configure(args.data_dir)
     from . import db
 
     db.migrate(settings.effective_database_url)
-    token = local_token(settings)
+    local_token(settings)
     url = f"http://{args.host}:{args.port}/"
     print(f"RailCorr {url}  (data in {settings.data_dir.resolve()})", flush=True)
-    print(f"API token: {token}  (also in {settings.data_dir / 'token'})", flush=True)
-    worker = None
+    # The token is not printed (logs get copied); the sign-in page asks for it.
+    print(f"API token: in {settings.data_dir.resolve() / 'token'}", flush=True)
+    supervisor = None
     if not args.no_worker:
-        worker = start_worker(settings, parent_pid=os.getpid(), log_path=settings.data_dir / "worker.log")
-        print(f"worker pid {worker.pid} (log: {settings.data_dir / 'worker.log'})", flush=True)
+        supervisor = WorkerSupervisor(settings, settings.data_dir / "worker.log",
+                                      max_backoff_s=settings.worker_restart_max_backoff_s)
+        supervisor.start()
+        print(f"worker pid {supervisor.proc.pid} (log: {settings.data_dir / 'worker.log'})", flush=True)
     if args.open:
         def _open() -> None:
             try:
@@ -118,8 +172,8 @@ def cmd_serve(args: argparse.Namespace) -> int:
 
         uvicorn.run(create_app(settings), host=args.host, port=args.port, log_level="info")
     finally:
-        if worker is not None:
-            stop_worker(worker)
+        if supervisor is not None:
+            supervisor.stop()
     return 0
 
 
@@ -153,6 +207,39 @@ def cmd_reap(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_list_tokens(args: argparse.Namespace) -> int:
+    settings = _configure(args.data_dir, args.database_url)
+    from . import db
+    from .security import list_tokens
+
+    with db.session_scope(settings.effective_database_url, read_only=True) as s:
+        rows = list_tokens(s)
+    print(f"{'id':>4}  {'prefix':<10}  {'team':<20}  {'user':<16}  {'last used (UTC)':<20}  state")
+    for r in rows:
+        used = r["last_used_at"].strftime("%Y-%m-%d %H:%M:%S") if r["last_used_at"] else "never"
+        print(f"{r['id']:>4}  {r['prefix']:<10}  {r['team'][:20]:<20}  {r['user'][:16]:<16}  {used:<20}  "
+              f"{'revoked' if r['revoked'] else 'active'}")
+    return 0
+
+
+def cmd_revoke_token(args: argparse.Namespace) -> int:
+    settings = _configure(args.data_dir, args.database_url)
+    from . import db
+    from .security import revoke_token
+
+    try:
+        with db.session_scope(settings.effective_database_url) as s:
+            count = revoke_token(s, token_id=args.id, prefix=args.prefix)
+    except ValueError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    if not count:
+        print("error: no active token matches", file=sys.stderr)
+        return 1
+    print(f"revoked {count} token(s); their dashboard sessions ended", file=sys.stderr)
+    return 0
+
+
 def _db_options(parser: argparse.ArgumentParser) -> None:
     group = parser.add_mutually_exclusive_group()
     group.add_argument("--data-dir", help="embedded data folder (its SQLite database)")
@@ -182,3 +269,12 @@ def add_service_commands(sub: argparse._SubParsersAction) -> None:
     reap = asub.add_parser("reap", help="requeue or fail the runs of dead workers once")
     _db_options(reap)
     reap.set_defaults(func=cmd_reap)
+    lst = asub.add_parser("list-tokens", help="list every token (id, prefix, team, user, last use, revoked)")
+    _db_options(lst)
+    lst.set_defaults(func=cmd_list_tokens)
+    rev = asub.add_parser("revoke-token", help="revoke a token (by id or prefix) and end its dashboard sessions")
+    which = rev.add_mutually_exclusive_group(required=True)
+    which.add_argument("--id", type=int, help="token id (from list-tokens)")
+    which.add_argument("--prefix", help="the token's first 10 characters (from list-tokens)")
+    _db_options(rev)
+    rev.set_defaults(func=cmd_revoke_token)

@@ -19,12 +19,30 @@ from sqlalchemy.orm import Session, sessionmaker
 PACKAGE_DIR = Path(__file__).resolve().parent
 
 
+#: Connection pool of every engine made in this process: ``size`` connections
+#: kept, ``overflow`` more on demand, and at most ``timeout_s`` of waiting for
+#: one. The API raises ``size`` above its route thread count at start
+#: (:func:`configure_pool`), so a request never waits for a connection.
+POOL = {"size": 10, "overflow": 10, "timeout_s": 1.0}
+
+
+def configure_pool(size: int, overflow: int = 10, timeout_s: float = 1.0) -> None:
+    """Pool size for engines made from now on in this process (call before the first session)."""
+    POOL.update(size=int(size), overflow=int(overflow), timeout_s=float(timeout_s))
+
+
 def make_engine(url: str) -> Engine:
     """An engine for ``url`` with the per-dialect settings the service needs."""
+    pool = dict(pool_size=POOL["size"], max_overflow=POOL["overflow"], pool_timeout=POOL["timeout_s"])
     if url.startswith("sqlite"):
         if url.startswith("sqlite:///") and url != "sqlite:///:memory:":
             Path(url[len("sqlite:///") :]).parent.mkdir(parents=True, exist_ok=True)
-        engine = create_engine(url, connect_args={"timeout": 30, "check_same_thread": False})
+        if url == "sqlite:///:memory:":
+            pool = {}
+        # isolation_level=None: the driver issues no BEGIN of its own; the
+        # "begin" hook below does, DEFERRED for reads and IMMEDIATE for writes.
+        engine = create_engine(url, connect_args={"timeout": 30, "check_same_thread": False,
+                                                  "isolation_level": None}, **pool)
 
         @event.listens_for(engine, "connect")
         def _sqlite_pragmas(dbapi_conn, _record):  # pragma: no cover - trivial
@@ -35,8 +53,19 @@ def make_engine(url: str) -> Engine:
             cur.execute("PRAGMA busy_timeout=30000")
             cur.close()
 
+        @event.listens_for(engine, "begin")
+        def _sqlite_begin(conn):  # pragma: no cover - trivial
+            # A write transaction takes the write lock at BEGIN (waiting up to
+            # the busy timeout); a deferred one that later writes could fail at
+            # once with "database is locked" when another writer committed
+            # after its first read (SQLITE_BUSY_SNAPSHOT is not retried).
+            if conn.get_execution_options().get("railcorr_read_only"):
+                conn.exec_driver_sql("BEGIN")
+            else:
+                conn.exec_driver_sql("BEGIN IMMEDIATE")
+
         return engine
-    return create_engine(url, pool_pre_ping=True, pool_size=10, max_overflow=20)
+    return create_engine(url, pool_pre_ping=True, **pool)
 
 
 _ENGINES: dict[str, Engine] = {}
@@ -52,9 +81,23 @@ def engine_for(url: str) -> Engine:
         return engine
 
 
-def session_factory(url: str) -> sessionmaker[Session]:
-    """A session factory bound to the engine of ``url`` (objects stay usable after commit)."""
-    return sessionmaker(bind=engine_for(url), expire_on_commit=False)
+_FACTORIES: dict[tuple[str, bool], tuple[Engine, sessionmaker[Session]]] = {}
+
+
+def session_factory(url: str, read_only: bool = False) -> sessionmaker[Session]:
+    """A session factory bound to the engine of ``url`` (objects stay usable after commit).
+
+    ``read_only``: on SQLite the transactions start DEFERRED (several readers
+    at once); otherwise IMMEDIATE (one writer at a time, waiting its turn).
+    PostgreSQL sessions are the same either way.
+    """
+    key = (url, read_only)
+    engine = engine_for(url)
+    cached = _FACTORIES.get(key)
+    if cached is None or cached[0] is not engine:
+        bind = engine.execution_options(railcorr_read_only=True) if read_only else engine
+        cached = _FACTORIES[key] = (engine, sessionmaker(bind=bind, expire_on_commit=False))
+    return cached[1]
 
 
 def dispose(url: str) -> None:
@@ -66,9 +109,9 @@ def dispose(url: str) -> None:
 
 
 @contextmanager
-def session_scope(url: str) -> Iterator[Session]:
-    """A session that commits on success and rolls back on error."""
-    session = session_factory(url)()
+def session_scope(url: str, read_only: bool = False) -> Iterator[Session]:
+    """A session that commits on success and rolls back on error (see :func:`session_factory`)."""
+    session = session_factory(url, read_only)()
     try:
         yield session
         session.commit()

@@ -13,6 +13,7 @@ Times are timezone-aware UTC. Every schema change is an Alembic migration
 
 from __future__ import annotations
 
+import enum
 import uuid
 from datetime import datetime, timezone
 from typing import Any
@@ -32,8 +33,35 @@ from sqlalchemy import (
 )
 from sqlalchemy.orm import DeclarativeBase, Mapped, deferred, mapped_column, relationship
 
-RUN_STATUSES = ("queued", "running", "succeeded", "failed", "cancelled")
-FINAL_STATUSES = ("succeeded", "failed", "cancelled")
+
+
+class RunStatus(str, enum.Enum):
+    """Lifecycle state of a run: the one list models, schemas and the API use.
+
+    ``queued -> running -> succeeded | failed | cancelled``; ``queued -> cancelled``;
+    ``running -> queued`` (a lost worker's run requeued by the reaper);
+    ``failed | cancelled -> queued`` (retry). Transitions are written only by
+    :mod:`railcorr_api.service` (compare and set). Members compare equal to
+    their text, which is what the database column stores.
+    """
+
+    queued = "queued"
+    running = "running"
+    succeeded = "succeeded"
+    failed = "failed"
+    cancelled = "cancelled"
+
+    def __str__(self) -> str:  # the text, also in f-strings and logs
+        return self.value
+
+    @property
+    def final(self) -> bool:
+        return self in FINAL_STATUSES
+
+
+RUN_STATUSES = tuple(s.value for s in RunStatus)
+FINAL_STATUSES = (RunStatus.succeeded.value, RunStatus.failed.value, RunStatus.cancelled.value)
+IN_FLIGHT_STATUSES = (RunStatus.queued.value, RunStatus.running.value)
 
 
 def utcnow() -> datetime:
@@ -118,7 +146,7 @@ class Run(Base):
     #: SHA-256 of canonical spec JSON + solver version: the cache key.
     cache_key: Mapped[str] = mapped_column(String(64))
     solver_version: Mapped[str] = mapped_column(String(40))
-    status: Mapped[str] = mapped_column(String(16), default="queued")
+    status: Mapped[str] = mapped_column(String(16), default=RunStatus.queued.value)
     progress: Mapped[float] = mapped_column(Float, default=0.0)
     phase: Mapped[str] = mapped_column(String(200), default="queued")
     error: Mapped[str | None] = mapped_column(Text, nullable=True)
@@ -141,6 +169,13 @@ class Run(Base):
     updated_at: Mapped[datetime] = mapped_column(default=utcnow, onupdate=utcnow)
     #: Incremented on every change: what the event streams compare.
     revision: Mapped[int] = mapped_column(Integer, default=1)
+    #: Outbox: when the message of the current attempt was handed to the broker
+    #: (null: not known delivered; the reaper sends it again).
+    sent_at: Mapped[datetime | None] = mapped_column(nullable=True)
+    #: The cache key while an identical-submission-deduplicated run is queued or
+    #: running, else null; unique per team, so two identical submissions in
+    #: flight cannot both be computed.
+    inflight_key: Mapped[str | None] = mapped_column(String(64), nullable=True)
 
     __table_args__ = (
         Index("ix_runs_team_created", "team_id", "created_at"),
@@ -148,6 +183,8 @@ class Run(Base):
         Index("ix_runs_cache", "team_id", "cache_key", "status"),
         Index("ix_runs_status_heartbeat", "status", "heartbeat_at"),
         Index("ix_runs_sweep", "sweep_id"),
+        Index("ix_runs_status_sent", "status", "sent_at"),
+        Index("uq_runs_inflight", "team_id", "inflight_key", unique=True),
     )
 
 
@@ -212,3 +249,35 @@ class ResultArrayRow(Base):
     shape: Mapped[list[Any]] = mapped_column(JSON)
     nbytes: Mapped[int] = mapped_column(Integer)
     data: Mapped[bytes] = deferred(mapped_column(LargeBinary))
+
+
+class WebSession(Base):
+    """A dashboard sign-in: the cookie holds a random secret, the table only its SHA-256.
+
+    A session lives as long as its token is not revoked and ``expires_at`` is
+    ahead; ``DELETE /api/session`` removes the row.
+    """
+
+    __tablename__ = "web_sessions"
+    id_sha256: Mapped[str] = mapped_column(String(64), primary_key=True)
+    token_id: Mapped[int] = mapped_column(ForeignKey("api_tokens.id", ondelete="CASCADE"), index=True)
+    created_at: Mapped[datetime] = mapped_column(default=utcnow)
+    expires_at: Mapped[datetime] = mapped_column()
+    token: Mapped[ApiToken] = relationship()
+
+
+class WorkerBeat(Base):
+    """One live worker process: its name and when it last said it was alive (``/api/health`` counts them)."""
+
+    __tablename__ = "worker_beats"
+    name: Mapped[str] = mapped_column(String(200), primary_key=True)
+    started_at: Mapped[datetime] = mapped_column(default=utcnow)
+    seen_at: Mapped[datetime] = mapped_column(default=utcnow)
+
+
+class ServiceSecret(Base):
+    """Secrets shared by every API process (e.g. the key that signs download links), created on first use."""
+
+    __tablename__ = "service_secrets"
+    name: Mapped[str] = mapped_column(String(40), primary_key=True)
+    value: Mapped[str] = mapped_column(String(128))

@@ -7,11 +7,47 @@ description. Study specs themselves are described by the study JSON Schema
 
 from __future__ import annotations
 
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import AfterValidator, BaseModel, ConfigDict, Field, Strict, StringConstraints
 
-RunStatus = Literal["queued", "running", "succeeded", "failed", "cancelled"]
+from .models import RunStatus
+
+NUL_MESSAGE = "must not contain a NUL character"
+
+
+def _no_nul(value: str) -> str:
+    if "\x00" in value:
+        raise ValueError(NUL_MESSAGE)
+    return value
+
+
+def _no_nul_anywhere(value: Any, depth: int = 0) -> Any:
+    """Reject NUL in any key or string of a JSON value (a study spec), and nesting over 32 levels."""
+    if depth > 32:
+        raise ValueError("nested deeper than 32 levels")
+    if isinstance(value, str):
+        _no_nul(value)
+    elif isinstance(value, dict):
+        for key, item in value.items():
+            _no_nul(str(key))
+            _no_nul_anywhere(item, depth + 1)
+    elif isinstance(value, list):
+        for item in value:
+            _no_nul_anywhere(item, depth + 1)
+    return value
+
+
+def Text(max_length: int, min_length: int = 0):
+    """A strict string (no number or bool coerced) of at most ``max_length`` characters, without NUL."""
+    return Annotated[str, Strict(), StringConstraints(min_length=min_length, max_length=max_length),
+                     AfterValidator(_no_nul)]
+
+
+#: A tag: 1 to 100 characters, no NUL (longer ones are refused, never cut).
+Tag = Text(100, 1)
+Spec = Annotated[dict[str, Any], AfterValidator(_no_nul_anywhere)]
+StrictBool = Annotated[bool, Strict()]
 
 
 class ErrorItem(BaseModel):
@@ -28,9 +64,11 @@ class MessageBody(BaseModel):
 
 
 class Health(BaseModel):
-    status: Literal["ok", "degraded"] = Field(description="'ok' when the database and the broker answer.")
+    status: Literal["ok", "degraded"] = Field(
+        description="'ok' when the database and the broker answer and at least one worker is alive; else 'degraded'.")
     database: str = Field(description="'ok' or the connection error.")
     broker: str = Field(description="'ok' or the connection error.")
+    workers: int = Field(description="Number of workers that reported within the stale window (a few heartbeat periods).")
     solver_version: str = Field(description="Version of the solver whose results this service stores.")
 
 
@@ -47,8 +85,8 @@ class Me(BaseModel):
 
 class StudyCreate(BaseModel):
     model_config = ConfigDict(extra="forbid")
-    name: str = Field(min_length=1, max_length=200, description="Short name of the study (a group of runs).")
-    description: str = Field("", max_length=10000, description="Free text: purpose, assumptions.")
+    name: Text(200, 1) = Field(description="Short name of the study (a group of runs), 1 to 200 characters.")
+    description: Text(10000) = Field("", description="Free text: purpose, assumptions (up to 10000 characters).")
 
 
 class StudyOut(BaseModel):
@@ -61,22 +99,27 @@ class StudyOut(BaseModel):
 
 class RunCreate(BaseModel):
     model_config = ConfigDict(extra="forbid")
-    spec: dict[str, Any] = Field(
+    spec: Spec = Field(
         description="A study as in the study JSON Schema (kind modal, hammer, vehicle_track or constraint_comparison; "
         "sweeps go to POST /api/sweeps). Units are SI except speed_kmh."
     )
-    study_id: str | None = Field(None, description="Study (group) the run belongs to, or null.")
-    tags: list[str] = Field(default_factory=list, max_length=50, description="Labels for searching, e.g. 'baseline'.")
-    notes: str = Field("", max_length=100000, description="Free text notes.")
-    fresh: bool = Field(
+    study_id: Text(64) | None = Field(None, description="Study (group) the run belongs to, or null.")
+    tags: list[Tag] = Field(default_factory=list, max_length=50,
+                            description="Labels for searching, e.g. 'baseline' (up to 50, each 1 to 100 characters).")
+    notes: Text(100000) = Field("", description="Free text notes (up to 100000 characters).")
+    fresh: StrictBool = Field(
         False, description="Compute again even when an identical study (same canonical spec and solver version) succeeded before."
     )
 
 
 class RunAccepted(BaseModel):
     id: str = Field(description="Run id (UUID).")
-    status: RunStatus = Field(description="'queued', or 'succeeded' at once for a cache hit.")
+    status: RunStatus = Field(description="'queued', or 'succeeded' at once for a cache hit, or the state of the "
+                              "identical run already in flight.")
     cached: bool = Field(description="True when the run is answered from the archive (identical input and solver version).")
+    cached_from: str | None = Field(
+        None, description="For a cache hit: the run whose results are shown; for an identical submission still queued "
+        "or running: that run's id (equal to id: no second computation was queued).")
 
 
 class RunOut(BaseModel):
@@ -100,6 +143,8 @@ class RunOut(BaseModel):
     sweep_id: str | None = Field(description="Sweep id when the run is a grid point of a sweep, else null.")
     attempts: int = Field(description="Attempt number (1 for the first; retries and requeues after a lost worker add 1).")
     revision: int = Field(description="Change counter of the run (increases on every change).")
+    cancel_requested: bool = Field(
+        False, description="True once a cancel was acknowledged; the run then ends 'cancelled' (never 'succeeded').")
 
 
 class RunList(BaseModel):
@@ -109,8 +154,8 @@ class RunList(BaseModel):
 
 class RunPatch(BaseModel):
     model_config = ConfigDict(extra="forbid")
-    tags: list[str] | None = Field(None, max_length=50, description="New tags (replace the old ones), or omitted.")
-    notes: str | None = Field(None, max_length=100000, description="New notes, or omitted.")
+    tags: list[Tag] | None = Field(None, max_length=50, description="New tags (replace the old ones), or omitted.")
+    notes: Text(100000) | None = Field(None, description="New notes, or omitted.")
 
 
 class ArrayInfo(BaseModel):
@@ -137,9 +182,9 @@ class ResultJson(BaseModel):
 
 class SweepCreate(BaseModel):
     model_config = ConfigDict(extra="forbid")
-    spec: dict[str, Any] = Field(description="A study of kind 'sweep': a base study and a grid of parameter values.")
-    study_id: str | None = Field(None, description="Study (group) every point's run belongs to, or null.")
-    tags: list[str] = Field(default_factory=list, max_length=50, description="Tags given to the sweep and every point's run.")
+    spec: Spec = Field(description="A study of kind 'sweep': a base study and a grid of parameter values.")
+    study_id: Text(64) | None = Field(None, description="Study (group) every point's run belongs to, or null.")
+    tags: list[Tag] = Field(default_factory=list, max_length=50, description="Tags given to the sweep and every point's run.")
 
 
 class SweepAccepted(BaseModel):
@@ -170,3 +215,20 @@ class SweepOut(BaseModel):
         description="One row per succeeded point: 'grid.PATH' values, run_id, and every numeric scalar of the run's summary "
         "(dotted names; units in the names).",
     )
+
+
+class SessionCreate(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+    token: Text(200, 1) = Field(description="An API token; exchanged for the HttpOnly session cookie 'railcorr_session'.")
+
+
+class SignedLink(BaseModel):
+    url: str = Field(description="Path and query of a GET that works without a token or cookie until expires_at "
+                     "(for a download or an event stream); it carries no token.")
+    expires_at: str = Field(description="End of validity, ISO 8601 UTC.")
+
+
+class LinkCreate(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+    format: Literal["json", "csv", "npy", "uff"] = Field("json", description="Format of the download.")
+    array: Text(200) | None = Field(None, description="npy only: the one array to download.")

@@ -6,15 +6,21 @@ functions with a SQLAlchemy session. Conventions:
 * Every run belongs to a team; a lookup of another team's run is
   :class:`NotFound` (the API answers 404, never 403, so ids do not leak).
 * ``Run.revision`` is incremented on every change; event streams compare it.
-* State changes that may race (claim by a worker, final write, reaping a lost
-  run) are conditional UPDATEs ("compare and set" on status and attempt), so
-  two processes can never both win.
+* The run state machine lives here and only here (:class:`RunStatus`):
+  :func:`create_run`, :func:`claim_run`, :func:`record_progress`,
+  :func:`heartbeat`, :func:`finish_run`, :func:`cancel_run`,
+  :func:`retry_run` and :func:`reap` are conditional UPDATEs ("compare and
+  set" on status, attempt and the cancel flag), so two processes can never
+  both win. An acknowledged cancel always wins over a finishing worker.
+* Delivery has an outbox: ``Run.sent_at`` is null until the message of the
+  current attempt was handed to the broker; :func:`reap` hands back every
+  queued run not known delivered, to be sent again (a claim is idempotent:
+  a second message for the same attempt does nothing).
 """
 
 from __future__ import annotations
 
 import hashlib
-import io
 import json
 import math
 from datetime import datetime, timedelta, timezone
@@ -22,6 +28,7 @@ from typing import Any, Callable, Iterable
 
 import numpy as np
 from sqlalchemy import and_, delete, func, or_, select, update
+from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session, selectinload, undefer
 
 import railcorr
@@ -30,16 +37,23 @@ from railcorr.schema import canonical_study_json
 
 from .models import (
     FINAL_STATUSES,
+    IN_FLIGHT_STATUSES,
     ResultArrayRow,
     ResultItemRow,
     Run,
     RunParam,
+    RunStatus,
     RunTag,
     Study,
     Sweep,
     SweepPoint,
+    WorkerBeat,
     utcnow,
 )
+from .npy import array_to_npy, npy_to_array  # noqa: F401  (re-exported: older callers import them from here)
+
+Q, R, S, F, C = (RunStatus.queued.value, RunStatus.running.value, RunStatus.succeeded.value,
+                 RunStatus.failed.value, RunStatus.cancelled.value)
 
 #: Enqueue callback: (run_id, attempt) -> None; sends the Celery message.
 Enqueue = Callable[[str, int], None]
@@ -125,6 +139,7 @@ def run_to_dict(run: Run) -> dict[str, Any]:
         "sweep_id": run.sweep_id,
         "attempts": run.attempts,
         "revision": run.revision,
+        "cancel_requested": bool(run.cancel_requested),
     }
 
 
@@ -139,7 +154,7 @@ def _check_study(session: Session, team_id: int, study_id: str | None) -> None:
 def _clean_tags(tags: Iterable[str]) -> list[str]:
     seen: list[str] = []
     for tag in tags:
-        tag = str(tag).strip()[:100]
+        tag = str(tag).strip()
         if tag and tag not in seen:
             seen.append(tag)
     return seen
@@ -161,13 +176,18 @@ def create_run(
     tags: Iterable[str] = (),
     notes: str = "",
     fresh: bool = False,
+    dedupe: bool = False,
 ) -> tuple[Run, bool]:
     """Add a run of a validated (non-sweep) study; returns ``(run, needs_enqueue)``.
 
     A cache hit (same canonical spec and solver version as a succeeded run
     of the team, and ``fresh`` false) is created ``succeeded`` at once with
-    ``cached`` true and points at the original's results. The caller commits
-    and then enqueues when ``needs_enqueue``.
+    ``cached`` true and points at the original's results. With ``dedupe``
+    (and not ``fresh``), an identical run of the team still queued or running
+    is returned instead of a new one (``needs_enqueue`` false): the caller
+    tells the client through ``cached_from``. A unique index on
+    ``(team_id, inflight_key)`` makes this hold for concurrent submissions.
+    The caller commits and then enqueues when ``needs_enqueue``.
     """
     _check_study(session, team_id, study_id)
     canonical = canonical_study_json(study)
@@ -187,17 +207,18 @@ def create_run(
         created_at=now,
         queued_at=now,
         updated_at=now,
+        status=Q,
     )
     source = None
     if not fresh:
         source = session.scalar(
             select(Run)
-            .where(Run.team_id == team_id, Run.cache_key == key, Run.status == "succeeded", Run.cached.is_(False))
+            .where(Run.team_id == team_id, Run.cache_key == key, Run.status == S, Run.cached.is_(False))
             .order_by(Run.finished_at.desc())
             .limit(1)
         )
     if source is not None:
-        run.status = "succeeded"
+        run.status = S
         run.cached = True
         run.cached_from_id = source.id
         run.progress = 1.0
@@ -206,12 +227,35 @@ def create_run(
         run.elapsed_s = source.elapsed_s
         run.started_at = now
         run.finished_at = now
-    session.add(run)
-    session.flush()
+        session.add(run)
+        session.flush()
+    elif dedupe and not fresh:
+        existing = _in_flight(session, team_id, key)
+        if existing is not None:
+            return existing, False
+        run.inflight_key = key
+        try:
+            with session.begin_nested():
+                session.add(run)
+                session.flush()
+        except IntegrityError:
+            # An identical submission committed meanwhile: answer with it.
+            existing = _in_flight(session, team_id, key)
+            if existing is None:
+                raise
+            return existing, False
+    else:
+        session.add(run)
+        session.flush()
     _set_tags(session, run, _clean_tags(tags))
     session.add_all(RunParam(run_id=run.id, path=p, value_text=t, value_num=n) for p, t, n in flatten_params(spec))
     session.flush()
     return run, source is None
+
+
+def _in_flight(session: Session, team_id: int, key: str) -> Run | None:
+    return session.scalar(select(Run).where(Run.team_id == team_id, Run.inflight_key == key,
+                                            Run.status.in_(IN_FLIGHT_STATUSES)))
 
 
 def get_run(session: Session, team_id: int, run_id: str) -> Run:
@@ -229,6 +273,11 @@ def parse_param_filter(text: str) -> tuple[str, str]:
     if not sep or not path:
         raise ValueError("param must be PATH=VALUE, e.g. model.constraint=3")
     return path, value
+
+
+def escape_like(text: str) -> str:
+    """``text`` with the LIKE wildcards ``%`` and ``_`` (and the escape ``\\``) escaped: matched literally."""
+    return text.replace("\\", "\\\\").replace("%", "\\%").replace("_", "\\_")
 
 
 def list_runs(
@@ -278,11 +327,12 @@ def list_runs(
             match = or_(match, RunParam.value_text == value.lower())
         conds.append(select(RunParam.run_id).where(RunParam.run_id == Run.id, RunParam.path == path, match).exists())
     if q:
-        like = f"%{q.lower()}%"
+        like = f"%{escape_like(q.lower())}%"
         conds.append(
             or_(
-                func.lower(Run.notes).like(like),
-                select(RunTag.run_id).where(RunTag.run_id == Run.id, func.lower(RunTag.tag).like(like)).exists(),
+                func.lower(Run.notes).like(like, escape="\\"),
+                select(RunTag.run_id).where(RunTag.run_id == Run.id,
+                                            func.lower(RunTag.tag).like(like, escape="\\")).exists(),
             )
         )
     where = and_(*conds)
@@ -309,41 +359,50 @@ def patch_run(session: Session, team_id: int, run_id: str, tags: list[str] | Non
 def cancel_run(session: Session, team_id: int, run_id: str) -> Run:
     """Cancel a run: a queued one at once, a running one by the flag its worker polls.
 
-    A run already in a final state is returned unchanged.
+    Each branch is a compare-and-set on the status it acts on, tried in the
+    order a run moves (queued, then running), so a claim between the two is
+    caught by the second; a requeue by the reaper meanwhile makes it try
+    again. The answer is acknowledged (``status`` cancelled, or
+    ``cancel_requested`` true) only when a flag was really set, and then the
+    run ends ``cancelled`` (:func:`finish_run`, :func:`reap`). A run already
+    in a final state is returned unchanged.
     """
     run = get_run(session, team_id, run_id)
-    now = utcnow()
-    if run.status == "queued":
-        session.execute(
+    for _ in range(5):
+        now = utcnow()
+        done = session.execute(
             update(Run)
-            .where(Run.id == run.id, Run.status == "queued")
-            .values(status="cancelled", cancel_requested=True, finished_at=now, phase="cancelled",
+            .where(Run.id == run.id, Run.status == Q)
+            .values(status=C, cancel_requested=True, finished_at=now, phase="cancelled", inflight_key=None,
                     revision=Run.revision + 1, updated_at=now)
-        )
-    elif run.status == "running":
-        session.execute(
-            update(Run)
-            .where(Run.id == run.id, Run.status == "running")
-            .values(cancel_requested=True, phase="cancel requested", revision=Run.revision + 1, updated_at=now)
-        )
-    session.flush()
-    session.refresh(run)
+        ).rowcount
+        if not done:
+            done = session.execute(
+                update(Run)
+                .where(Run.id == run.id, Run.status == R)
+                .values(cancel_requested=True, phase="cancel requested", revision=Run.revision + 1, updated_at=now)
+            ).rowcount
+        session.flush()
+        session.refresh(run)
+        if done or run.status in FINAL_STATUSES:
+            break
     return run
 
 
 def retry_run(session: Session, team_id: int, run_id: str) -> Run:
     """Queue a failed or cancelled run again as a new attempt (same id); old results are dropped."""
     run = get_run(session, team_id, run_id)
-    if run.status not in ("failed", "cancelled"):
+    if run.status not in (F, C):
         raise Conflict(f"only a failed or cancelled run can be retried (this one is {run.status})")
     now = utcnow()
     session.execute(delete(ResultItemRow).where(ResultItemRow.run_id == run.id))
     result = session.execute(
         update(Run)
         .where(Run.id == run.id, Run.status == run.status, Run.attempts == run.attempts)
-        .values(status="queued", attempts=Run.attempts + 1, cancel_requested=False, error=None, progress=0.0,
+        .values(status=Q, attempts=Run.attempts + 1, cancel_requested=False, error=None, progress=0.0,
                 phase="queued (retry)", started_at=None, finished_at=None, heartbeat_at=None, summary=None,
-                elapsed_s=None, worker=None, queued_at=now, revision=Run.revision + 1, updated_at=now)
+                elapsed_s=None, worker=None, queued_at=now, sent_at=None, revision=Run.revision + 1,
+                updated_at=now)
     )
     if result.rowcount != 1:
         raise Conflict("the run changed meanwhile; try again")
@@ -352,20 +411,122 @@ def retry_run(session: Session, team_id: int, run_id: str) -> Run:
     return run
 
 
-def mark_enqueue_failed(session: Session, run_id: str, attempt: int, reason: str) -> None:
-    """Fail a queued run whose message could not be sent to the broker."""
+def mark_sent(session: Session, run_id: str, attempt: int) -> None:
+    """Outbox: the message of ``attempt`` reached the broker (set after the send returned)."""
+    session.execute(update(Run).where(Run.id == run_id, Run.attempts == attempt, Run.status == Q)
+                    .values(sent_at=utcnow()))
+
+
+def mark_send_failed(session: Session, run_id: str, attempt: int, reason: str) -> None:
+    """Outbox: the send failed; the run stays ``queued`` and the reaper sends it again.
+
+    (It used to be failed at once; a broker outage must not lose runs.)
+    """
     now = utcnow()
     session.execute(
-        update(Run)
-        .where(Run.id == run_id, Run.status == "queued", Run.attempts == attempt)
-        .values(status="failed", error=f"could not queue the run: {reason}", finished_at=now, phase="failed",
+        update(Run).where(Run.id == run_id, Run.attempts == attempt, Run.status == Q)
+        .values(sent_at=None, phase=f"queued; waiting for the broker ({reason[:120]})",
                 revision=Run.revision + 1, updated_at=now)
     )
+
+
+# Older name, kept for callers outside this package.
+mark_enqueue_failed = mark_send_failed
+
+
+# --------------------------------------------------------------------------
+# Worker side of the state machine (railcorr_worker.tasks only orchestrates)
+# --------------------------------------------------------------------------
+def _ours(run_id: str, attempt: int):
+    return update(Run).where(Run.id == run_id, Run.status == R, Run.attempts == attempt)
+
+
+def claim_run(session: Session, run_id: str, attempt: int, worker: str) -> dict[str, Any] | None:
+    """``queued -> running`` for ``attempt``; returns the spec, or None when the run is not ours to take.
+
+    Idempotent: a duplicate or stale message (the outbox may send twice)
+    finds the run no longer ``queued`` with that attempt and does nothing.
+    """
+    now = utcnow()
+    claimed = session.execute(
+        update(Run).where(Run.id == run_id, Run.status == Q, Run.attempts == attempt,
+                          Run.cancel_requested.is_(False))
+        .values(status=R, started_at=now, heartbeat_at=now, worker=worker, phase="starting", progress=0.0,
+                sent_at=func.coalesce(Run.sent_at, now), revision=Run.revision + 1, updated_at=now)
+    ).rowcount
+    if not claimed:
+        return None
+    return session.scalar(select(Run.spec).where(Run.id == run_id))
+
+
+def record_progress(session: Session, run_id: str, attempt: int, fraction: float, phase: str) -> bool:
+    """Write progress, phase and heartbeat; True when the worker should go on (still ours, no cancel)."""
+    now = utcnow()
+    res = session.execute(_ours(run_id, attempt).values(
+        progress=min(max(float(fraction), 0.0), 1.0), phase=str(phase)[:200], heartbeat_at=now,
+        revision=Run.revision + 1, updated_at=now))
+    if res.rowcount != 1:
+        return False
+    return not session.scalar(select(Run.cancel_requested).where(Run.id == run_id))
+
+
+def heartbeat(session: Session, run_id: str, attempt: int) -> bool:
+    """Refresh the heartbeat of the attempt that holds the run; False when it is not ours any more."""
+    return session.execute(_ours(run_id, attempt).values(heartbeat_at=utcnow())).rowcount == 1
+
+
+def should_stop(session: Session, run_id: str, attempt: int) -> bool:
+    """True when the attempt must stop: cancel requested, or the run is no longer ours."""
+    row = session.execute(select(Run.status, Run.attempts, Run.cancel_requested).where(Run.id == run_id)).first()
+    return row is None or bool(row.cancel_requested) or row.status != R or row.attempts != attempt
+
+
+# --------------------------------------------------------------------------
+# Worker liveness (/api/health)
+# --------------------------------------------------------------------------
+def worker_beat(session: Session, name: str) -> None:
+    """Record that worker ``name`` is alive now."""
+    now = utcnow()
+    if session.execute(update(WorkerBeat).where(WorkerBeat.name == name).values(seen_at=now)).rowcount == 0:
+        try:
+            with session.begin_nested():
+                session.add(WorkerBeat(name=name, started_at=now, seen_at=now))
+        except IntegrityError:
+            session.execute(update(WorkerBeat).where(WorkerBeat.name == name).values(seen_at=now))
+
+
+def forget_worker(session: Session, name: str) -> None:
+    """A worker shutting down cleanly removes its row."""
+    session.execute(delete(WorkerBeat).where(WorkerBeat.name == name))
+
+
+def live_workers(session: Session, within_s: float) -> int:
+    """Workers seen within the last ``within_s`` seconds (older rows are dropped)."""
+    cutoff = utcnow() - timedelta(seconds=within_s)
+    return int(session.scalar(select(func.count()).select_from(WorkerBeat).where(WorkerBeat.seen_at >= cutoff)) or 0)
 
 
 # --------------------------------------------------------------------------
 # Studies
 # --------------------------------------------------------------------------
+def create_study(session: Session, team_id: int, name: str, description: str = "") -> Study:
+    study = Study(team_id=team_id, name=name, description=description)
+    session.add(study)
+    session.flush()
+    return study
+
+
+def list_studies(session: Session, team_id: int) -> list[Study]:
+    return list(session.scalars(select(Study).where(Study.team_id == team_id).order_by(Study.created_at.desc())))
+
+
+def get_study(session: Session, team_id: int, study_id: str) -> Study:
+    study = session.get(Study, study_id)
+    if study is None or study.team_id != team_id:
+        raise NotFound(f"study {study_id}")
+    return study
+
+
 def study_to_dict(session: Session, study: Study) -> dict[str, Any]:
     count = session.scalar(select(func.count()).select_from(Run).where(Run.study_id == study.id)) or 0
     return {
@@ -398,6 +559,23 @@ def create_sweep(
     return sweep, runs
 
 
+def list_sweeps(session: Session, team_id: int) -> list[Sweep]:
+    return list(session.scalars(select(Sweep).where(Sweep.team_id == team_id).order_by(Sweep.created_at.desc())))
+
+
+def run_snapshot(session: Session, run_id: str) -> dict[str, Any] | None:
+    """The API form of a run by id (no team check: the event routes checked it first), or None."""
+    run = session.get(Run, run_id)
+    return run_to_dict(run) if run is not None else None
+
+
+def runs_changed_since(session: Session, team_id: int, since: datetime) -> list[dict[str, Any]]:
+    """The team's runs changed at or after ``since``, oldest change first (the queue event stream)."""
+    rows = session.scalars(select(Run).where(Run.team_id == team_id, Run.updated_at >= since)
+                           .order_by(Run.updated_at)).all()
+    return [run_to_dict(r) for r in rows]
+
+
 def get_sweep(session: Session, team_id: int, sweep_id: str) -> Sweep:
     sweep = session.get(Sweep, sweep_id)
     if sweep is None or sweep.team_id != team_id:
@@ -410,7 +588,7 @@ def cancel_sweep(session: Session, team_id: int, sweep_id: str) -> Sweep:
     sweep = get_sweep(session, team_id, sweep_id)
     run_ids = session.scalars(
         select(Run.id).join(SweepPoint, SweepPoint.run_id == Run.id)
-        .where(SweepPoint.sweep_id == sweep.id, Run.status.in_(("queued", "running")))
+        .where(SweepPoint.sweep_id == sweep.id, Run.status.in_(IN_FLIGHT_STATUSES))
     ).all()
     for run_id in run_ids:
         cancel_run(session, team_id, run_id)
@@ -470,18 +648,6 @@ def sweep_to_dict(session: Session, sweep: Sweep, with_points: bool = True) -> d
 # --------------------------------------------------------------------------
 # Results
 # --------------------------------------------------------------------------
-def array_to_npy(array: np.ndarray) -> bytes:
-    """``.npy`` bytes of an array, written without pickle."""
-    buf = io.BytesIO()
-    np.save(buf, np.ascontiguousarray(array), allow_pickle=False)
-    return buf.getvalue()
-
-
-def npy_to_array(data: bytes) -> np.ndarray:
-    """An array back from ``.npy`` bytes (``allow_pickle=False``: bytes are never code)."""
-    return np.load(io.BytesIO(data), allow_pickle=False)
-
-
 def _json_safe(value: Any) -> Any:
     """Plain JSON of a summary or meta (NumPy scalars/arrays converted, non-finite -> None)."""
     if isinstance(value, dict):
@@ -528,22 +694,27 @@ def finish_run(
 
     Only the attempt that holds the run (``running`` with this attempt
     number) may finish it; returns False, writing nothing, otherwise (the run
-    was reaped and requeued meanwhile). The caller commits once: results and
-    state land together or not at all.
+    was reaped and requeued meanwhile). A cancel acknowledged before this
+    write wins: the run ends ``cancelled`` without results, whatever the
+    solver said (both writes are compare-and-set on the same row, so one of
+    them sees the other). The caller commits once: results and state land
+    together or not at all.
     """
     now = utcnow()
-    values: dict[str, Any] = dict(status=status, finished_at=now, error=error, revision=Run.revision + 1,
-                                  updated_at=now, elapsed_s=elapsed_s, heartbeat_at=now)
-    if status == "succeeded":
+    common: dict[str, Any] = dict(finished_at=now, revision=Run.revision + 1, updated_at=now, elapsed_s=elapsed_s,
+                                  heartbeat_at=now, inflight_key=None)
+    values = dict(common, status=status, error=error)
+    if status == S:
         values.update(progress=1.0, phase="done", summary=_json_safe(result.summary if result else {}))
     else:
-        values.update(phase=status)
-    claimed = session.execute(
-        update(Run).where(Run.id == run_id, Run.status == "running", Run.attempts == attempt).values(**values)
-    )
+        values.update(phase=str(status))
+    claimed = session.execute(_ours(run_id, attempt).where(Run.cancel_requested.is_(False)).values(**values))
     if claimed.rowcount != 1:
-        return False
-    if status == "succeeded" and result is not None:
+        cancelled = session.execute(_ours(run_id, attempt).where(Run.cancel_requested.is_(True))
+                                    .values(**common, status=C, phase="cancelled", error=None))
+        session.flush()
+        return cancelled.rowcount == 1
+    if status == S and result is not None:
         session.execute(delete(ResultItemRow).where(ResultItemRow.run_id == run_id))
         for row in result_rows(result):
             row.run_id = run_id
@@ -562,10 +733,10 @@ SUMMARY_ITEM = "summary"
 
 def list_results(session: Session, run: Run) -> list[dict[str, Any]]:
     """``[{"name", "type", "formats", "arrays"}]`` of a run; ``summary`` first when the run succeeded."""
-    from .export import formats_for
+    from .export import formats_for  # lazy until export.py imports .npy (not .service) in every checkout
 
     out = []
-    if run.status == "succeeded":
+    if run.status == S:
         out.append({"name": SUMMARY_ITEM, "type": "table", "formats": ["json"], "arrays": []})
     rows = session.scalars(
         select(ResultItemRow).options(selectinload(ResultItemRow.arrays))
@@ -603,35 +774,71 @@ def load_item(session: Session, run: Run, name: str, arrays: list[str] | None = 
 # --------------------------------------------------------------------------
 # Lost runs (dead workers)
 # --------------------------------------------------------------------------
-def reap_lost_runs(session: Session, *, stale_after_s: float, max_attempts: int) -> list[tuple[str, int]]:
-    """Requeue or fail every ``running`` run whose heartbeat is older than ``stale_after_s``.
+def reap(
+    session: Session,
+    *,
+    stale_after_s: float,
+    max_attempts: int,
+    resend_after_s: float = 300.0,
+    send_grace_s: float = 2.0,
+) -> list[tuple[str, int]]:
+    """One pass of the reaper; returns ``[(run_id, attempt)]`` to send after commit.
 
-    A lost run with attempts left goes back to ``queued`` with its attempt
-    number increased; one without (or with a pending cancel) ends ``failed``
-    (or ``cancelled``) with the reason. Returns ``[(run_id, attempt)]`` of
-    the requeued runs, to be enqueued after commit.
+    1. Every ``running`` run whose heartbeat is older than ``stale_after_s``
+       (its worker died): with a pending cancel it ends ``cancelled``; with
+       attempts left it goes back to ``queued`` as the next attempt, *unsent*;
+       else it ends ``failed`` with the reason.
+    2. The outbox: every ``queued`` run whose message is not known delivered
+       (``sent_at`` null, committed over ``send_grace_s`` ago) or was sent
+       over ``resend_after_s`` ago and never claimed (a broker that lost it).
+
+    The caller commits, then sends each and records the outcome
+    (:func:`mark_sent` / :func:`mark_send_failed`): a requeue is committed
+    before its send, and a failed send leaves the run queued and unsent, so
+    the next pass tries again. Nothing is ever left queued with no message.
     """
     now = utcnow()
     cutoff = now - timedelta(seconds=stale_after_s)
     lost = session.execute(
         select(Run.id, Run.attempts, Run.cancel_requested, Run.heartbeat_at, Run.worker)
-        .where(Run.status == "running", or_(Run.heartbeat_at < cutoff, Run.heartbeat_at.is_(None)))
+        .where(Run.status == R, or_(Run.heartbeat_at < cutoff, Run.heartbeat_at.is_(None)))
     ).all()
-    requeued = []
-    for run_id, attempts, cancel, heartbeat, worker in lost:
-        base = update(Run).where(Run.id == run_id, Run.status == "running", Run.attempts == attempts)
+    for run_id, attempts, cancel, heartbeat_at, worker in lost:
+        base = update(Run).where(Run.id == run_id, Run.status == R, Run.attempts == attempts)
         silent = f"worker {worker or '?'} stopped answering (no heartbeat for over {stale_after_s:g} s)"
         if cancel:
-            values = dict(status="cancelled", finished_at=now, phase="cancelled", error=None)
+            values = dict(status=C, finished_at=now, phase="cancelled", error=None, inflight_key=None)
         elif attempts < max_attempts:
-            values = dict(status="queued", attempts=attempts + 1, progress=0.0,
+            values = dict(status=Q, attempts=attempts + 1, progress=0.0,
                           phase=f"requeued: {silent}", started_at=None, heartbeat_at=None, worker=None,
-                          queued_at=now)
+                          queued_at=now, sent_at=None)
         else:
-            values = dict(status="failed", finished_at=now, phase="failed",
+            values = dict(status=F, finished_at=now, phase="failed", inflight_key=None,
                           error=f"{silent}; gave up after {attempts} attempts")
-        done = session.execute(base.values(revision=Run.revision + 1, updated_at=now, **values))
-        if done.rowcount == 1 and values["status"] == "queued":
-            requeued.append((run_id, attempts + 1))
+        session.execute(base.values(revision=Run.revision + 1, updated_at=now, **values))
     session.flush()
-    return requeued
+    unsent = or_(
+        and_(Run.sent_at.is_(None), or_(Run.queued_at <= now - timedelta(seconds=send_grace_s),
+                                        Run.phase.startswith("requeued"))),
+        Run.sent_at < now - timedelta(seconds=resend_after_s),
+    )
+    todo = session.execute(select(Run.id, Run.attempts, Run.sent_at).where(Run.status == Q, unsent)).all()
+    out = []
+    for run_id, attempts, sent_at in todo:
+        # Lease the send (sent_at = now, compare-and-set), so that several
+        # reapers (API and every worker) do not all send the same run.
+        cond = Run.sent_at.is_(None) if sent_at is None else Run.sent_at == sent_at
+        leased = session.execute(update(Run).where(Run.id == run_id, Run.status == Q, Run.attempts == attempts, cond)
+                                 .values(sent_at=now)).rowcount
+        if leased:
+            out.append((run_id, attempts))
+    session.flush()
+    return out
+
+
+def reap_lost_runs(session: Session, *, stale_after_s: float, max_attempts: int) -> list[tuple[str, int]]:
+    """Requeue or fail the runs of dead workers (step 1 of :func:`reap`); returns the requeued ``[(run_id, attempt)]``."""
+    before = set(session.scalars(select(Run.id).where(Run.status == Q)))
+    todo = reap(session, stale_after_s=stale_after_s, max_attempts=max_attempts, resend_after_s=10**9,
+                send_grace_s=10**9)
+    return [(rid, a) for rid, a in todo if rid not in before]

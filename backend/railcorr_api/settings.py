@@ -46,11 +46,25 @@ class Settings(BaseSettings):
     heartbeat_interval_s: float = Field(
         5.0, ge=0.1, le=600.0, description="How often a running task writes its heartbeat, s."
     )
-    stale_after_s: float = Field(
-        120.0,
-        ge=1.0,
+    stale_after_s: float | None = Field(
+        None,
+        ge=0.5,
         le=86400.0,
-        description="A running run whose heartbeat is older than this is taken as lost (dead worker), s.",
+        description="A running run whose heartbeat is older than this is taken as lost (dead worker), s; "
+        "default: stale_after_heartbeats heartbeat periods.",
+    )
+    stale_after_heartbeats: float = Field(
+        6.0, ge=2.0, le=1000.0,
+        description="Missed heartbeat periods after which a run (or a worker) counts as lost, when stale_after_s is unset.",
+    )
+    resend_after_s: float = Field(
+        300.0, ge=0.5, le=86400.0,
+        description="A queued run not yet claimed this long after its message was sent is sent again "
+        "(a broker that lost its messages); a message never known sent is re-sent at the next reap, s.",
+    )
+    send_grace_s: float = Field(
+        2.0, ge=0.0, le=600.0,
+        description="The reaper leaves a just-committed unsent run this long to the process that committed it, s.",
     )
     reap_interval_s: float = Field(
         10.0, ge=0.2, le=3600.0, description="How often the API and each worker look for lost runs, s."
@@ -75,6 +89,38 @@ class Settings(BaseSettings):
     reaper_in_api: bool = Field(
         True, description="Whether the API process also looks for lost runs (a worker does at start and periodically)."
     )
+    route_threads: int = Field(
+        40, ge=4, le=1000,
+        description="Threads that run the API's synchronous routes at once; the database pool is sized above it.",
+    )
+    pool_timeout_s: float = Field(
+        1.0, ge=0.1, le=60.0, description="Longest wait for a database connection before a request gets 503, s."
+    )
+    max_body_bytes: int = Field(
+        1_000_000, ge=1024, le=1_000_000_000,
+        description="Request bodies larger than this are refused with 413 before they are read, bytes.",
+    )
+    session_ttl_s: float = Field(
+        7 * 86400.0, ge=60.0, le=365 * 86400.0, description="Lifetime of a dashboard sign-in (session cookie), s."
+    )
+    link_ttl_s: float = Field(
+        300.0, ge=5.0, le=86400.0, description="Lifetime of a signed download or event-stream link, s."
+    )
+    cookie_secure: bool = Field(
+        False, description="Mark the session cookie Secure (set it when the service is behind HTTPS)."
+    )
+    allow_query_token: bool = Field(
+        True, description="Accept ?token= on downloads and event streams (deprecated: use the session cookie or a "
+        "signed link; it is redacted from the access log)."
+    )
+    fault_point: str | None = Field(
+        None,
+        description="Tests only: 'kill-after-commit' makes the API SIGKILL itself between committing a submission "
+        "and sending its message (fault-injection tests).",
+    )
+    worker_restart_max_backoff_s: float = Field(
+        30.0, ge=0.1, le=3600.0, description="railcorr serve restarts a dead worker after 0.5, 1, 2, ... up to this, s."
+    )
 
     @property
     def effective_database_url(self) -> str:
@@ -82,6 +128,13 @@ class Settings(BaseSettings):
         if self.database_url:
             return self.database_url
         return f"sqlite:///{(self.data_dir / 'railcorr.db').resolve()}"
+
+    @property
+    def effective_stale_after_s(self) -> float:
+        """No heartbeat for this long: the run (or worker) is lost, s."""
+        if self.stale_after_s is not None:
+            return self.stale_after_s
+        return self.stale_after_heartbeats * self.heartbeat_interval_s
 
     @property
     def hard_time_limit_s(self) -> float:
@@ -108,7 +161,9 @@ class Settings(BaseSettings):
             }
         # An unacknowledged message is redelivered after visibility_timeout; it
         # must exceed the longest run, else a run still going is delivered twice.
-        return {"visibility_timeout": int(self.hard_time_limit_s + 600)}
+        # socket_connect_timeout: a send to a dead Redis fails in seconds
+        # (the outbox re-sends it) instead of hanging a request.
+        return {"visibility_timeout": int(self.hard_time_limit_s + 600), "socket_connect_timeout": 2}
 
     def resolved_frontend_dir(self) -> Path:
         """The dashboard folder to serve (may not exist; the app then serves a short note)."""

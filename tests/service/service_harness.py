@@ -104,7 +104,9 @@ class Service:
 
     def _healthy(self) -> bool:
         try:
-            return httpx.get(self.base_url + "/api/health", timeout=2).json().get("status") == "ok"
+            # The database answers (the worker starts after the API, so the status
+            # itself is 'degraded' until it reports).
+            return httpx.get(self.base_url + "/api/health", timeout=2).json().get("database") == "ok"
         except (httpx.HTTPError, ValueError):
             if self.api is not None and self.api.poll() is not None:
                 raise AssertionError(f"API exited: {(self.logs / 'api.log').read_text()[-3000:]}")

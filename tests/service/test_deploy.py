@@ -94,7 +94,8 @@ def test_embedded_serve_runs_a_study_and_its_worker_dies_with_it(tmp_path):
 
         pid = wait_for(worker_pid, 60, "the worker pid line")
         token = (tmp_path / "data" / "token").read_text().strip()
-        assert any(token in line for line in lines), lines
+        # The token is in the file, never on the console (consoles get copied into tickets).
+        assert token.startswith("rc_") and not any(token in line for line in lines), lines
         base = f"http://127.0.0.1:{port}"
         wait_for(lambda: _get(base + "/api/health") == 200, 60, "the API")
         page = httpx.get(base + "/")
@@ -112,10 +113,14 @@ def test_embedded_serve_runs_a_study_and_its_worker_dies_with_it(tmp_path):
         run = httpx.post(base + "/api/runs", json={"spec": SMALL_MODAL, "fresh": True}, headers=h).json()
         wait_for(lambda: httpx.get(f"{base}/api/runs/{run['id']}", headers=h).json()["status"] == "succeeded",
                  120, "the embedded worker to run the study")
+        # Downloads and streams with the deprecated ?token=: the access log must not show it.
+        httpx.get(f"{base}/api/runs/{run['id']}/results?token={token}")
         # The server dies hard: its worker notices within seconds and goes too.
         proc.kill()
         proc.wait(10)
         wait_for(lambda: not _alive(pid), 20, "the worker to exit after the server")
+        log = proc.stdout.read()
+        assert "/api/runs/" in log and token not in log, log[-2000:]
     finally:
         if proc.poll() is None:
             proc.kill()

@@ -160,7 +160,7 @@ def test_cache_hit_and_fresh(service):
     spelled = {"fmax_hz": 2000.0, "model": {"element_length_m": 0.02, "constraint": 3, "preset": "paper-rig",
                                             "rail_length_m": 1.6}, "kind": "modal"}
     hit = submit(service, spelled)
-    assert hit == {"id": hit["id"], "status": "succeeded", "cached": True}
+    assert hit == {"id": hit["id"], "status": "succeeded", "cached": True, "cached_from": first["id"]}
     run = service.run_state(hit["id"])
     assert run["cached"] and run["cached_from"] and run["progress"] == 1.0
     with service.client() as c:
@@ -292,8 +292,10 @@ def test_other_team_gets_404_and_bad_token_401(service):
 
 def test_search_filters_tags_notes_and_pages(service):
     tag = f"filter-{time.monotonic_ns()}"
-    ids = [submit(service, {**SMALL_MODAL, "model": {**SMALL_MODAL["model"], "constraint": k}}, tags=[tag])["id"]
-           for k in (1, 2, 2)]
+    # fresh: the two identical studies are two runs (without it the second is
+    # answered with the first while that one is in flight).
+    ids = [submit(service, {**SMALL_MODAL, "model": {**SMALL_MODAL["model"], "constraint": k}}, tags=[tag],
+                  fresh=True)["id"] for k in (1, 2, 2)]
     with service.client() as c:
         page = c.get("/api/runs", params={"tag": tag, "limit": 2}).json()
         assert page["total"] == 3 and [r["id"] for r in page["items"]] == ids[::-1][:2]

@@ -11,6 +11,9 @@ database is the source of truth, not the broker: a task message is just
 attempt does nothing, so duplicate or stale deliveries are harmless. A worker
 that dies leaves its run ``running`` with a stale heartbeat; the reaper (in
 every worker and in the API process) requeues it or fails it with a reason.
+A message that never reached the broker (API killed after its commit, broker
+down) is sent again by the reaper: ``runs.sent_at`` is the outbox
+(``railcorr_api.service.reap``).
 """
 
 from __future__ import annotations
@@ -33,6 +36,12 @@ def make_app(settings: Settings | None = None) -> Celery:
     app.conf.update(
         broker_transport_options=settings.broker_transport_options,
         broker_connection_retry_on_startup=True,
+        # A broker outage: the worker keeps reconnecting (it never gives up and
+        # exits), while a send from the API gives up within about two seconds
+        # and leaves the run to the outbox (the reaper sends it later).
+        broker_connection_max_retries=None,
+        broker_connection_timeout=2.0,
+        task_publish_retry_policy={"max_retries": 2, "interval_start": 0.0, "interval_step": 0.5, "interval_max": 1.0},
         result_backend=settings.result_backend,
         task_ignore_result=settings.result_backend is None,
         task_default_queue=settings.queue_name,

@@ -21,11 +21,11 @@ from typing import Any, Callable
 
 from celery import signals
 from celery.exceptions import SoftTimeLimitExceeded
-from sqlalchemy import select, update
 
-from railcorr_api import db
-from railcorr_api.models import Run, utcnow
-from railcorr_api.service import finish_run, reap_lost_runs
+from railcorr_api import db, service
+from railcorr_api.models import Run, RunStatus
+from sqlalchemy import select
+from railcorr_api.runtime import Runtime
 from railcorr_api.settings import get_settings
 
 from .app import RUN_TASK, enqueue, get_app
@@ -45,7 +45,7 @@ def _worker_name() -> str:
 
 
 class _RunState:
-    """What the callbacks of one attempt share (progress throttle, cancel flag)."""
+    """What the callbacks of one attempt share (progress throttle, cancel flag); writes go through the service."""
 
     def __init__(self, url: str, run_id: str, attempt: int, interval_s: float):
         self.url, self.run_id, self.attempt, self.interval_s = url, run_id, attempt, interval_s
@@ -53,38 +53,30 @@ class _RunState:
         self.last_check = 0.0
         self.stop = False
 
-    def _ours(self):
-        return update(Run).where(Run.id == self.run_id, Run.status == "running", Run.attempts == self.attempt)
-
     def progress(self, fraction: float, phase: str) -> None:
         now = time.monotonic()
         if now - self.last_write < self.interval_s and fraction < 1.0:
             return
         self.last_write = now
         with db.session_scope(self.url) as s:
-            res = s.execute(self._ours().values(
-                progress=min(max(float(fraction), 0.0), 1.0), phase=str(phase)[:200], heartbeat_at=utcnow(),
-                revision=Run.revision + 1, updated_at=utcnow()))
-            if res.rowcount != 1:
-                self.stop = True  # reaped or finished elsewhere: stop wasting the worker
-            else:
-                self.stop = self.stop or bool(s.scalar(select(Run.cancel_requested).where(Run.id == self.run_id)))
+            # False: reaped, finished elsewhere or cancel requested: stop wasting the worker.
+            if not service.record_progress(s, self.run_id, self.attempt, fraction, phase):
+                self.stop = True
             self.last_check = now
 
     def should_stop(self) -> bool:
         now = time.monotonic()
         if not self.stop and now - self.last_check >= min(self.interval_s, 0.5):
             self.last_check = now
-            with db.session_scope(self.url) as s:
-                row = s.execute(select(Run.status, Run.attempts, Run.cancel_requested).where(Run.id == self.run_id)).first()
-            self.stop = row is None or row.cancel_requested or row.status != "running" or row.attempts != self.attempt
+            with db.session_scope(self.url, read_only=True) as s:
+                self.stop = service.should_stop(s, self.run_id, self.attempt)
         return self.stop
 
     def heartbeat(self, halt: threading.Event, every_s: float) -> None:
         while not halt.wait(every_s):
             try:
                 with db.session_scope(self.url) as s:
-                    s.execute(self._ours().values(heartbeat_at=utcnow()))
+                    service.heartbeat(s, self.run_id, self.attempt)
             except Exception:  # a database hiccup must not kill the run; the next beat retries
                 log.exception("heartbeat of run %s failed", self.run_id)
 
@@ -94,15 +86,9 @@ def run_task(run_id: str, attempt: int) -> str:
     """Run attempt ``attempt`` of run ``run_id``; returns the final status (or ``skipped``)."""
     settings = get_settings()
     url = settings.effective_database_url
-    now = utcnow()
     with db.session_scope(url) as s:
-        claimed = s.execute(
-            update(Run).where(Run.id == run_id, Run.status == "queued", Run.attempts == attempt)
-            .values(status="running", started_at=now, heartbeat_at=now, worker=_worker_name(),
-                    phase="starting", progress=0.0, revision=Run.revision + 1, updated_at=now)
-        ).rowcount
-        spec = s.scalar(select(Run.spec).where(Run.id == run_id)) if claimed else None
-    if not claimed:
+        spec = service.claim_run(s, run_id, attempt, _worker_name())
+    if spec is None:
         log.info("run %s attempt %s is not queued any more; skipped", run_id, attempt)
         return "skipped"
 
@@ -115,16 +101,16 @@ def run_task(run_id: str, attempt: int) -> str:
     beat = threading.Thread(target=state.heartbeat, args=(halt, settings.heartbeat_interval_s), daemon=True)
     beat.start()
     started = time.perf_counter()
-    status, result, error = "failed", None, None
+    status, result, error = RunStatus.failed.value, None, None
     try:
         from railcorr.studies import StudyCancelled
 
         try:
             study = parse_study(spec)
             result = _runner()(study, progress=state.progress, should_stop=state.should_stop)
-            status = "succeeded"
+            status = RunStatus.succeeded.value
         except StudyCancelled:
-            status = "cancelled"
+            status = RunStatus.cancelled.value
         except SoftTimeLimitExceeded:
             error = f"the run exceeded its time limit of {settings.run_time_limit_s:g} s"
         except ValidationError as exc:  # the spec was valid when stored; a newer schema may disagree
@@ -138,32 +124,46 @@ def run_task(run_id: str, attempt: int) -> str:
     if result is not None:
         elapsed_s = float(result.summary.get("wall_time_s", elapsed_s))
     with db.session_scope(url) as s:
-        if not finish_run(s, run_id, attempt, status=status, result=result, error=error, elapsed_s=elapsed_s):
+        if not service.finish_run(s, run_id, attempt, status=status, result=result, error=error, elapsed_s=elapsed_s):
             log.warning("run %s attempt %s was taken over meanwhile; its results are dropped", run_id, attempt)
             return "superseded"
-    return status
+        final = s.scalar(select(Run.status).where(Run.id == run_id))
+    return str(final)
 
 
 # --------------------------------------------------------------------------
 # Worker lifecycle: reaper loop, parent watchdog, fresh connections per child
 # --------------------------------------------------------------------------
 def reap_once() -> int:
-    """Requeue or fail the runs of dead workers; returns how many were requeued."""
-    settings = get_settings()
-    with db.session_scope(settings.effective_database_url) as s:
-        requeued = reap_lost_runs(s, stale_after_s=settings.stale_after_s, max_attempts=settings.max_attempts)
-    for run_id, attempt in requeued:
-        enqueue(run_id, attempt)
-    return len(requeued)
+    """One reaper pass: requeue or fail the runs of dead workers, send what the outbox holds; returns sends."""
+    return Runtime(get_settings(), enqueue).reap_and_send()
 
 
 def _reaper_loop(halt: threading.Event) -> None:
-    interval = get_settings().reap_interval_s
-    while not halt.wait(interval):
-        try:
-            reap_once()
-        except Exception:
-            log.exception("reaping lost runs failed")
+    settings = get_settings()
+    interval = settings.reap_interval_s
+    name = _worker_name()
+    last_beat = 0.0
+    while True:
+        # The worker's own liveness, for /api/health (every heartbeat period).
+        if time.monotonic() - last_beat >= settings.heartbeat_interval_s:
+            try:
+                with db.session_scope(settings.effective_database_url) as s:
+                    service.worker_beat(s, name)
+                last_beat = time.monotonic()
+            except Exception:
+                log.exception("worker heartbeat failed")
+        if halt.wait(min(interval, settings.heartbeat_interval_s)):
+            return
+        if time.monotonic() - _last_reap[0] >= interval:
+            _last_reap[0] = time.monotonic()
+            try:
+                reap_once()
+            except Exception:
+                log.exception("reaping lost runs failed")
+
+
+_last_reap = [0.0]
 
 
 def _parent_watchdog(parent_pid: int) -> None:
@@ -199,6 +199,12 @@ def _on_worker_ready(**_: Any) -> None:
 @signals.worker_shutdown.connect
 def _on_worker_shutdown(**_: Any) -> None:
     _halt.set()
+    try:
+        settings = get_settings()
+        with db.session_scope(settings.effective_database_url) as s:
+            service.forget_worker(s, _worker_name())
+    except Exception:
+        log.exception("could not remove this worker's liveness row")
 
 
 @signals.worker_process_init.connect

@@ -1,0 +1,98 @@
+"""Dependencies of the routes: the database session and the current user.
+
+Authentication, in this order: ``Authorization: Bearer TOKEN``; the
+``railcorr_session`` cookie (``POST /api/session``); on downloads and event
+streams also a signed link (``?exp=&tid=&sig=``, see
+:mod:`railcorr_api.security`). The token is never taken from the URL unless
+``allow_query_token`` is set (deprecated).
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Iterator
+
+from fastapi import Depends, HTTPException, Request
+from sqlalchemy.orm import Session
+
+from . import db
+from .models import ApiToken, User
+from .runtime import Runtime
+from .security import SESSION_COOKIE, needs_touch, token_for_session, token_row, touch_token, verify_link
+
+
+def get_runtime(request: Request) -> Runtime:
+    return request.app.state.runtime
+
+
+def get_session(request: Request) -> Iterator[Session]:
+    """One session per request, committed before the response is sent.
+
+    GET and HEAD get a read-only session (on SQLite a DEFERRED transaction,
+    so readers run side by side); every other method an IMMEDIATE one.
+    """
+    rt = get_runtime(request)
+    with db.session_scope(rt.url, read_only=request.method in ("GET", "HEAD")) as session:
+        yield session
+
+
+# scope="function": the commit happens before the response is sent, so a
+# client's next request always sees its previous change.
+SessionDep = Annotated[Session, Depends(get_session, scope="function")]
+
+
+def bearer(request: Request) -> str | None:
+    header = request.headers.get("authorization", "")
+    scheme, _, value = header.partition(" ")
+    return value.strip() if scheme.lower() == "bearer" else None
+
+
+def _unauthorized() -> HTTPException:
+    return HTTPException(401, "invalid or expired token", headers={"WWW-Authenticate": "Bearer"})
+
+
+def _resolve(request: Request, session: Session, *, allow_link: bool) -> ApiToken:
+    rt = get_runtime(request)
+    row = None
+    token = bearer(request)
+    if token:
+        row = token_row(session, token)
+    else:
+        cookie = request.cookies.get(SESSION_COOKIE)
+        if cookie:
+            row = token_for_session(session, cookie)
+        if row is None and allow_link and "sig" in request.query_params:
+            row = verify_link(session, request.url.path, list(request.query_params.multi_items()))
+        if row is None and allow_link and rt.settings.allow_query_token and request.query_params.get("token"):
+            row = token_row(session, request.query_params["token"])
+    if row is None:
+        raise _unauthorized()
+    if needs_touch(row):
+        if request.method in ("GET", "HEAD"):
+            # A short write of its own, so that a read-only request stays
+            # read-only (its snapshot does not block this writer).
+            try:
+                with db.session_scope(rt.url) as s:
+                    touch_token(s, row.id)
+            except Exception:  # bookkeeping only: never fail a request for it
+                pass
+        else:
+            # A writing request already holds the write lock (SQLite): a
+            # second writer here would wait for it forever.
+            touch_token(session, row.id)
+    request.state.token_id = row.id
+    return row
+
+
+def current_user(request: Request, session: SessionDep) -> User:
+    """The user of the bearer token or session cookie, else 401."""
+    return _resolve(request, session, allow_link=False).user
+
+
+def current_user_or_link(request: Request, session: SessionDep) -> User:
+    """As :func:`current_user`, or a valid signed link (downloads, event streams)."""
+    return _resolve(request, session, allow_link=True).user
+
+
+UserDep = Annotated[User, Depends(current_user)]
+LinkUserDep = Annotated[User, Depends(current_user_or_link)]
+RuntimeDep = Annotated[Runtime, Depends(get_runtime)]

@@ -1,0 +1,100 @@
+"""Result items of a run: list, download in a format, and signed download links."""
+
+from __future__ import annotations
+
+from datetime import datetime, timezone
+
+from fastapi import APIRouter, Path, Query, Request
+from fastapi.responses import JSONResponse, Response
+
+from .. import export, schemas, service
+from ..deps import LinkUserDep, RuntimeDep, SessionDep, UserDep
+from ..models import RunStatus
+from ..security import link_key, sign_link
+from .common import ERRORS, ID_MAX, INVALID, invalid
+
+router = APIRouter(tags=["results"])
+
+RunId = Path(max_length=ID_MAX, description="Run id (UUID).")
+ItemName = Path(max_length=200, description="Result item name (from the results list).")
+
+
+@router.get("/api/runs/{run_id}/results", response_model=list[schemas.ResultInfo], responses={**ERRORS, **INVALID},
+            summary="Result items of a run")
+def list_results(user: LinkUserDep, session: SessionDep, run_id: str = RunId):
+    run = service.get_run(session, user.team_id, run_id)
+    return service.list_results(session, run)
+
+
+@router.get(
+    "/api/runs/{run_id}/results/{name}", responses={**ERRORS, **INVALID,
+    200: {"description": "json: {name, type, meta, arrays}; csv: text/csv; npy: one .npy (array=NAME, or the only array) "
+          "or an .npz of every array; uff: UFF 58 (frf) or UFF 15 + 55 (modes), ASCII.",
+          "content": {"application/json": {"schema": schemas.ResultJson.model_json_schema()}}}},
+    summary="One result item in a format (bearer token, session cookie, or a signed link)")
+def get_result(
+    user: LinkUserDep,
+    session: SessionDep,
+    run_id: str = RunId,
+    name: str = ItemName,
+    format: str = Query("json", pattern="^(json|csv|npy|uff)$", description="json, csv, npy or uff."),
+    array: str | None = Query(None, max_length=200, description="npy only: the array to download (else every array as .npz)."),
+) -> Response:
+    run = service.get_run(session, user.team_id, run_id)
+    if name == service.SUMMARY_ITEM:
+        if run.status != RunStatus.succeeded:
+            raise service.NotFound(f"result {name}")
+        if format != "json":
+            raise invalid([{"field": "format", "message": "the summary exists as json only"}])
+        return JSONResponse(run.summary or {})
+    item = service.load_item(session, run, name)
+    if format not in export.formats_for(item.type, item.meta, {k: list(v.shape) for k, v in item.arrays.items()}):
+        raise invalid([{"field": "format", "message": f"result {name} of type {item.type} has no {format} form"}])
+    base = f"{run.id[:8]}-{name}"
+    if format == "json":
+        return JSONResponse(export.item_to_json(item))
+    if format == "csv":
+        return Response(export.item_to_csv(item), media_type="text/csv",
+                        headers={"Content-Disposition": f'attachment; filename="{base}.csv"'})
+    if format == "npy":
+        try:
+            data, media, filename = export.item_to_npy(item, array)
+        except KeyError:
+            raise invalid([{"field": "array", "message": f"one of {sorted(item.arrays)}"}]) from None
+        return Response(data, media_type=media,
+                        headers={"Content-Disposition": f'attachment; filename="{run.id[:8]}-{filename}"'})
+    return Response(export.item_to_uff(item), media_type="text/plain",
+                    headers={"Content-Disposition": f'attachment; filename="{base}.uff"'})
+
+
+def _link(request: Request, rt, session, path: str, query: list[tuple[str, str]]) -> dict[str, str]:
+    url, exp = sign_link(link_key(session), path, query, request.state.token_id, rt.settings.link_ttl_s)
+    return {"url": url, "expires_at": datetime.fromtimestamp(exp, timezone.utc).isoformat().replace("+00:00", "Z")}
+
+
+@router.post("/api/runs/{run_id}/results/{name}/link", response_model=schemas.SignedLink,
+             responses={**ERRORS, **INVALID},
+             summary="A short-lived signed URL for one download (for a plain <a href> or a copied link)",
+             description="The URL carries an expiry, the token's id and an HMAC-SHA256 signature, never the token; "
+             "it stops working at expires_at or when the token is revoked.")
+def result_link(request: Request, body: schemas.LinkCreate, user: UserDep, session: SessionDep, rt: RuntimeDep,
+                run_id: str = RunId, name: str = ItemName) -> dict[str, str]:
+    run = service.get_run(session, user.team_id, run_id)
+    if name != service.SUMMARY_ITEM:
+        service.load_item(session, run, name, arrays=[])  # 404 for an unknown item
+    query = [("format", body.format)] + ([("array", body.array)] if body.array else [])
+    return _link(request, rt, session, f"/api/runs/{run.id}/results/{name}", query)
+
+
+@router.post("/api/runs/{run_id}/events/link", response_model=schemas.SignedLink, tags=["events"],
+             responses={**ERRORS, **INVALID}, summary="A short-lived signed URL for the run's event stream")
+def run_events_link(request: Request, user: UserDep, session: SessionDep, rt: RuntimeDep,
+                    run_id: str = RunId) -> dict[str, str]:
+    run = service.get_run(session, user.team_id, run_id)
+    return _link(request, rt, session, f"/api/runs/{run.id}/events", [])
+
+
+@router.post("/api/events/link", response_model=schemas.SignedLink, tags=["events"], responses=ERRORS,
+             summary="A short-lived signed URL for the team's queue event stream")
+def queue_events_link(request: Request, user: UserDep, session: SessionDep, rt: RuntimeDep) -> dict[str, str]:
+    return _link(request, rt, session, "/api/events", [])

@@ -1,0 +1,101 @@
+"""Runs: submit, search, read, tag, cancel, retry."""
+
+from __future__ import annotations
+
+from datetime import datetime
+from typing import Any
+
+from fastapi import APIRouter, Path, Query
+
+from .. import schemas, service
+from ..models import RUN_STATUSES
+from ..deps import RuntimeDep, SessionDep, UserDep
+from .common import ERRORS, ID_MAX, INVALID, OFFSET_MAX, invalid, parse_spec
+
+router = APIRouter(tags=["runs"])
+
+RunId = Path(max_length=ID_MAX, description="Run id (UUID).")
+
+
+@router.post("/api/runs", status_code=202, response_model=schemas.RunAccepted, responses={**ERRORS, **INVALID},
+             summary="Submit a study run")
+def submit_run(body: schemas.RunCreate, user: UserDep, session: SessionDep, rt: RuntimeDep) -> dict[str, Any]:
+    study = parse_spec(body.spec)
+    if study.kind == "sweep":
+        raise invalid([{"field": "kind", "message": "a sweep is submitted with POST /api/sweeps"}])
+    run, needs = service.create_run(session, user.team_id, study, study_id=body.study_id, tags=body.tags,
+                                    notes=body.notes, fresh=body.fresh, dedupe=True)
+    session.commit()
+    in_flight = not needs and not run.cached
+    if needs:
+        rt.send(run.id, run.attempts)
+    return {"id": run.id, "status": run.status, "cached": run.cached,
+            "cached_from": run.id if in_flight else run.cached_from_id}
+
+
+@router.get("/api/runs", response_model=schemas.RunList, responses={**ERRORS, **INVALID},
+            summary="Search the team's runs, newest first")
+def list_runs(
+    user: UserDep,
+    session: SessionDep,
+    kind: str | None = Query(None, max_length=40, description="Study kind."),
+    status: str | None = Query(None, max_length=200, description="Status, or several separated by commas: "
+                               + ", ".join(RUN_STATUSES) + "."),
+    tag: str | None = Query(None, max_length=100, description="Runs carrying this tag."),
+    study_id: str | None = Query(None, max_length=ID_MAX, description="Runs of this study."),
+    sweep_id: str | None = Query(None, max_length=ID_MAX, description="Runs of this sweep."),
+    created_after: datetime | None = Query(None, description="Submitted at or after, ISO 8601."),
+    created_before: datetime | None = Query(None, description="Submitted at or before, ISO 8601."),
+    param: list[str] | None = Query(None, max_length=20, description="PATH=VALUE on the validated spec, e.g. model.constraint=3 or speed_kmh=140; repeatable (all must match, at most 20)."),
+    q: str | None = Query(None, max_length=200, description="Text contained in the notes or a tag (case-insensitive; % and _ match themselves)."),
+    limit: int = Query(50, ge=1, le=500, description="Page size (1 to 500)."),
+    offset: int = Query(0, ge=0, le=OFFSET_MAX, description=f"Runs skipped before the page (0 to {OFFSET_MAX})."),
+) -> dict[str, Any]:
+    if status:
+        wrong = [s for s in (p.strip() for p in status.split(",")) if s and s not in RUN_STATUSES]
+        if wrong:
+            raise invalid([{"field": "status", "message": f"{wrong[0]!r} is not one of {', '.join(RUN_STATUSES)}"}])
+    for p in param or []:
+        if len(p) > 400:
+            raise invalid([{"field": "param", "message": "each PATH=VALUE has at most 400 characters"}])
+    try:
+        rows, total = service.list_runs(
+            session, user.team_id, kind=kind, status=status, tag=tag, study_id=study_id, sweep_id=sweep_id,
+            created_after=created_after, created_before=created_before, params=param, q=q, limit=limit,
+            offset=offset,
+        )
+    except ValueError as exc:
+        raise invalid([{"field": "param", "message": str(exc)}]) from None
+    return {"items": [service.run_to_dict(r) for r in rows], "total": total}
+
+
+@router.get("/api/runs/{run_id}", response_model=schemas.RunOut, responses={**ERRORS, **INVALID}, summary="One run")
+def get_run(user: UserDep, session: SessionDep, run_id: str = RunId):
+    return service.run_to_dict(service.get_run(session, user.team_id, run_id))
+
+
+@router.patch("/api/runs/{run_id}", response_model=schemas.RunOut, responses={**ERRORS, **INVALID},
+              summary="Replace tags and/or notes")
+def patch_run(body: schemas.RunPatch, user: UserDep, session: SessionDep, run_id: str = RunId):
+    return service.run_to_dict(service.patch_run(session, user.team_id, run_id, body.tags, body.notes))
+
+
+@router.post("/api/runs/{run_id}/cancel", response_model=schemas.RunOut, responses={**ERRORS, **INVALID},
+             summary="Cancel a queued or running run (a final one is returned unchanged)",
+             description="Acknowledged when the answer has status 'cancelled' or cancel_requested true: such a "
+             "run always ends 'cancelled'. A run that finished first is returned in its final state.")
+def cancel_run(user: UserDep, session: SessionDep, run_id: str = RunId):
+    return service.run_to_dict(service.cancel_run(session, user.team_id, run_id))
+
+
+@router.post("/api/runs/{run_id}/retry", response_model=schemas.RunOut,
+             responses={**ERRORS, **INVALID, 409: {"model": schemas.MessageBody, "description": "The run is not failed or cancelled."}},
+             summary="Queue a failed or cancelled run again (same id, next attempt)")
+def retry_run(user: UserDep, session: SessionDep, rt: RuntimeDep, run_id: str = RunId):
+    run = service.retry_run(session, user.team_id, run_id)
+    session.commit()
+    rt.send(run.id, run.attempts)
+    session.refresh(run)
+    return service.run_to_dict(run)
+
+
