@@ -29,7 +29,7 @@ export function plotConfig(div) {
       {
         name: "downloadSvg",
         title: "Download plot as SVG",
-        icon: window.Plotly?.Icons?.camera,
+        icon: window.Plotly?.Icons?.disk || window.Plotly?.Icons?.["camera-retro"],
         click: (gd) => window.Plotly.downloadImage(gd, { format: "svg", filename: imageName(gd) }),
       },
     ],
@@ -68,11 +68,29 @@ export function draw(div, traces, layout) {
   const height = div.clientHeight || 380;
   const area = Math.max(80, height - (full.margin?.t ?? 40) - (full.margin?.b ?? 110));
   full.legend = { ...full.legend, y: -Math.min(0.8, 62 / area) };
-  // Ticks as plain numbers or powers of ten, never SI letters ("-189.3u" reads as a unit).
+  // Ticks as plain numbers (1e-3 to 1e6) or powers of ten, never SI letters
+  // ("-189.3u" reads as a unit); titles pushed clear of long tick labels.
   for (const key of ["xaxis", "yaxis", "yaxis2", "xaxis2"]) {
-    if (key === "xaxis" || key === "yaxis" || full[key]) full[key] = { exponentformat: "power", ...(full[key] || {}) };
+    if (key === "xaxis" || key === "yaxis" || full[key]) {
+      const id = key.replace("axis", "");
+      const values = traces.filter((t) => (key.startsWith("x") ? (t.xaxis || "x") : (t.yaxis || "y")) === id).flatMap((t) => flatNumbers(key.startsWith("x") ? t.x : t.y));
+      const top = values.reduce((m, v) => Math.max(m, Math.abs(v)), 0);
+      const plain = top === 0 || (top >= 1e-3 && top < 1e6);
+      full[key] = { exponentformat: plain ? "none" : "power", separatethousands: false, automargin: true, ...(full[key] || {}) };
+    }
   }
   return window.Plotly.react(div, traces, full, plotConfig(div));
+}
+
+/** Finite numbers of a trace coordinate (1-D or 2-D). */
+function flatNumbers(v) {
+  if (!Array.isArray(v)) return [];
+  const out = [];
+  for (const x of v) {
+    if (Array.isArray(x)) out.push(...flatNumbers(x));
+    else if (typeof x === "number" && Number.isFinite(x)) out.push(x);
+  }
+  return out;
 }
 
 const SEQ = ["#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b", "#e377c2", "#17becf", "#7f7f7f", "#bcbd22"];
@@ -459,10 +477,16 @@ export function signalGroups(item) {
   return { axis, groups: [...groups.values()] };
 }
 
+/** The x-axis title of a signals item, from its own axis name (meta.axis). */
+export function signalAxisTitle(item) {
+  const axis = item.meta?.axis || (item.arrays?.x_m ? "x_m" : "time_s");
+  return axis === "x_m" ? "wheel position along the rail (m)" : axis === "time_s" ? "time (s)" : withUnit(axis);
+}
+
 function renderSignals(card, item) {
   const { axis, groups } = signalGroups(item);
   const x = item.arrays[axis];
-  const xTitle = axis === "x_m" ? "wheel position along the rail (m)" : axis === "time_s" ? "time (s)" : withUnit(axis);
+  const xTitle = signalAxisTitle(item);
   // 2-D columns (e.g. wear across the running band, rows over y_m) as maps.
   for (const [name, value] of Object.entries(item.arrays)) {
     if (!Array.isArray(value) || !Array.isArray(value[0]) || value[0].length !== x.length) continue;

@@ -1,10 +1,42 @@
-// Overlay one result of several runs on one plot (FRFs, spectra, signals),
-// the legend naming each run.
+// Overlay one result of several runs on one plot (FRFs, spectra, signals,
+// ODS, modes, tables), the legend naming each run. A constraint comparison
+// contributes one curve per constraint: its per-constraint items
+// ("contact_forces_type-II") are matched with a single run's item of the
+// base name ("contact_forces"), so a vehicle-track run overlays a comparison.
 import { api } from "../api.js";
-import { h, runLabel, withUnit, nameUnit, fmt } from "../util.js";
-import { plotDiv, draw, color, frfCurves, signalGroups } from "../plots.js";
+import { h, runLabel, withUnit, nameUnit, fmt, shortId } from "../util.js";
+import { plotDiv, draw, color, frfCurves, signalGroups, signalAxisTitle, spreadRows, mergeRows } from "../plots.js";
+import { frequencyPicker } from "../shapes.js";
 
 const COMPARABLE = new Set(["frf", "spectrum", "signals", "ods", "modes", "table"]);
+
+/** Labels of the variants of a run (the constraints of a comparison), as in its item names. */
+function variantLabels(run, list) {
+  if (run.kind !== "constraint_comparison") return [];
+  const labels = new Set();
+  for (const c of run.spec?.constraints || []) if (typeof c === "string") labels.add(c);
+  // Custom constraints are labelled by the solver; read them off the item names of the ranking table's rows.
+  for (const e of list) {
+    const m = e.name.match(/_(custom[^_]*|type-[IV]+|degraded|nominal)$/);
+    if (m) labels.add(m[1]);
+  }
+  return [...labels];
+}
+
+/** Map "name\0type" -> [{name (actual item), variant}] for one run. */
+export function comparableEntries(run, list) {
+  const labels = variantLabels(run, list);
+  const out = new Map();
+  for (const e of list) {
+    if (e.name === "summary" || !COMPARABLE.has(e.type)) continue;
+    const label = labels.find((l) => e.name.endsWith(`_${l}`));
+    const base = label ? e.name.slice(0, -label.length - 1) : e.name;
+    const key = `${base}\u0000${e.type}`;
+    if (!out.has(key)) out.set(key, []);
+    out.get(key).push({ name: e.name, variant: label || null });
+  }
+  return out;
+}
 
 export async function render(view, ctx) {
   const ids = (ctx.query.get("ids") || "").split(",").filter(Boolean);
@@ -17,92 +49,140 @@ export async function render(view, ctx) {
   // A legend names each run by kind, id and the inputs in which the runs differ.
   const flat = runs.map((r) => flatten(r.spec || {}));
   const keys = [...new Set(flat.flatMap((f) => Object.keys(f)))];
-  const differing = keys.filter((k) => new Set(flat.map((f) => JSON.stringify(f[k]))).size > 1).slice(0, 2);
+  // A comparison names each curve by its constraint already; its list of constraints says nothing more.
+  const hasVariants = runs.some((r) => r.kind === "constraint_comparison");
+  const differing = keys.filter((k) => k !== "kind" && !(hasVariants && k === "constraints") && new Set(flat.map((f) => JSON.stringify(f[k]))).size > 1).slice(0, 2);
   const labels = runs.map((r, i) => `${runLabel(r)}${differing.length ? ` · ${differing.map((k) => `${k.split(".").pop()} = ${fmt(flat[i][k], 4) || "—"}`).join(", ")}` : ""}`);
-  const runLabelOf = (r) => labels[runs.indexOf(r)];
   const lists = await Promise.all(runs.map((r) => (r.status === "succeeded" ? api(`/runs/${r.id}/results`) : Promise.resolve([]))));
-  // Items present in every run (same name and type) can be overlaid.
-  const key = (e) => `${e.name}\u0000${e.type}`;
-  const common = lists[0].filter((e) => e.name !== "summary" && COMPARABLE.has(e.type) && lists.every((l) => l.some((o) => key(o) === key(e))));
-  view.append(h("ul.compare-runs", {}, ...runs.map((r, i) => h("li", {}, h("span.swatch", { style: `background:${color(i)}` }), h("a", { href: `#/runs/${r.id}` }, runLabelOf(r)), ` — ${r.status}`))));
+  const entries = runs.map((r, i) => comparableEntries(r, lists[i]));
+  const common = [...entries[0].keys()].filter((k) => entries.every((m) => m.has(k)));
+  view.append(h("ul.compare-runs", {}, ...runs.map((r, i) => h("li", {}, h("span.swatch", { style: `background:${color(i)}` }), h("a", { href: `#/runs/${r.id}` }, labels[i]), ` — ${r.status}`))));
   if (!common.length) {
-    view.append(h("p.muted", {}, "These runs have no result in common that can be overlaid (FRFs, spectra, signals or ODS of the same name). Runs of the same kind can be compared."));
+    view.append(h("p.muted", {}, "These runs have no result in common that can be overlaid (FRFs, spectra, signals, ODS or modes of the same name; a constraint comparison's per-constraint results count under their base name)."));
     return;
   }
-  const itemSel = h("select#cmp-item", {}, ...common.map((e) => h("option", { value: key(e) }, `${e.name} (${e.type})`)));
+  const itemSel = h("select#cmp-item", {}, ...common.map((k) => {
+    const [name, type] = k.split("\u0000");
+    return h("option", { value: k }, `${name.replace(/_/g, " ")} (${type})`);
+  }));
   const sub = h("select#cmp-sub");
   const subField = h("div.control", {}, h("label#cmp-sub-label", { for: "cmp-sub" }, "Curve"), sub);
+  const pickerHolder = h("div.picker-holder");
   const plot = plotDiv("compare", "", "Comparison");
   const plot2 = plotDiv("compare-phase", "", "Comparison phase");
-  view.append(h("div.card", {}, h("div.controls", {}, h("div.control", {}, h("label", { for: "cmp-item" }, "Result"), itemSel), subField), plot, plot2));
+  view.append(h("div.card", { dataset: { run: `compare-${runs.map((r) => shortId(r.id)).join("-")}` } },
+    h("div.controls", {}, h("div.control", {}, h("label", { for: "cmp-item" }, "Result"), itemSel), subField), pickerHolder, plot, plot2));
   const cache = new Map();
   const fetchItem = async (run, name) => {
     const k = `${run.id}/${name}`;
-    if (!cache.has(k)) cache.set(k, api(`/runs/${run.id}/results/${encodeURIComponent(name)}`, { query: { format: "json" } }));
-    return cache.get(k);
-  };
-  let items = [];
-  async function chooseItem() {
-    const [name, type] = itemSel.value.split("\u0000");
-    items = await Promise.all(runs.map((r) => fetchItem(r, name)));
-    for (const it of items) {
+    if (!cache.has(k)) cache.set(k, api(`/runs/${run.id}/results/${encodeURIComponent(name)}`, { query: { format: "json", view: "display" } }).then((it) => {
       it.arrays = it.arrays || {};
       it.meta = it.meta || {};
-    }
-    const first = items[0];
+      return spreadRows(it);
+    }));
+    return cache.get(k);
+  };
+  /** One curve per run, or per constraint of a comparison: {item, name, colour}. */
+  let series = [];
+  let odsIndex = 0;
+  async function chooseItem() {
+    const key = itemSel.value;
+    const type = key.split("\u0000")[1];
+    const parts = await Promise.all(runs.map((r, i) => Promise.all(entries[i].get(key).map(async (e) => ({ run: i, variant: e.variant, item: await fetchItem(r, e.name) })))));
+    series = parts.flat().map((s, k) => ({ ...s, name: s.variant ? `${labels[s.run]} · ${s.variant}` : labels[s.run], colour: color(k) }));
+    const first = series[0].item;
     let options = [];
     if (type === "frf") options = (first.meta?.rows || [{ position: 1, direction: "" }]).map((r, i) => [String(i), `position ${r.position} ${r.direction || ""}`]);
     else if (type === "signals") options = signalGroups(first).groups.flatMap((g) => [...g.raw, ...g.band]).map((c) => [c, withUnit(c)]);
     else if (type === "spectrum") options = Object.keys(first.arrays).filter((k) => k !== "wavelength_m").map((c) => [c, withUnit(c)]);
     else if (type === "modes") options = [["all", "all modes"], ...[...new Set(first.meta?.families || [])].map((f) => [f, `${f} modes`])];
     else if (type === "table") options = [...new Set((first.meta?.rows || []).flatMap((r) => Object.keys(r)))].filter((k) => (first.meta.rows || []).every((r) => typeof r[k] === "number")).map((k) => [k, withUnit(k)]);
-    else if (type === "ods") options = first.arrays.frequency_hz.map((f, i) => [String(i), `${fmt(f, 5)} Hz`]);
     sub.replaceChildren(...options.map(([v, t]) => h("option", { value: v }, t)));
-    document.getElementById("cmp-sub-label").textContent = type === "frf" ? "Response" : type === "ods" ? "Frequency" : "Quantity";
-    drawIt(type);
+    subField.hidden = type === "ods";
+    document.getElementById("cmp-sub-label").textContent = type === "frf" ? "Response" : "Quantity";
+    pickerHolder.replaceChildren();
+    if (type === "ods") {
+      // A frequency picker (typed value snapped to a line or a peak), not a list of thousands of lines.
+      const f = first.arrays.frequency_hz;
+      const peaks = first.meta?.peak_frequencies_hz || [];
+      const picker = frequencyPicker(f, peaks, (i) => {
+        odsIndex = i;
+        drawIt(type);
+      });
+      pickerHolder.append(picker.el);
+      const strongest = peaks.length ? peaks[0] : f[Math.floor(f.length / 2)];
+      picker.pick(strongest, false);
+      return;
+    }
+    await drawIt(type);
   }
-  function drawIt(type) {
+  async function drawIt(type) {
     const v = sub.value;
     plot2.hidden = type !== "frf";
+    const line = (s, width) => ({ type: "scatter", mode: "lines", name: s.name, line: width ? { color: s.colour, width } : { color: s.colour } });
     if (type === "frf") {
-      const curves = items.map((it) => frfCurves(it, Number(v)));
-      draw(plot, curves.map((c, i) => ({ x: c.x, y: c.mag, type: "scatter", mode: "lines", name: runLabelOf(runs[i]), line: { color: color(i) } })), {
+      const row = Number(v);
+      // Rows not fetched yet (the display form sends the reference row first).
+      await Promise.all(series.map(async (s) => {
+        if (s.item.rowsLoaded && !s.item.rowsLoaded.has(row)) {
+          const runId = runs[s.run].id;
+          const part = await api(`/runs/${runId}/results/${encodeURIComponent(s.item.name)}`, { query: { format: "json", view: "display", rows: String(row) } });
+          mergeRows(s.item, part);
+        }
+      }));
+      const curves = series.map((s) => frfCurves(s.item, row));
+      draw(plot, curves.map((c, i) => ({ x: c.x, y: c.mag, ...line(series[i]) })), {
         title: { text: "Receptance magnitude" }, xaxis: { title: { text: "frequency (Hz)" }, type: "log" }, yaxis: { title: { text: "|H| (dB re 1 m/N)" } },
       });
-      draw(plot2, curves.map((c, i) => ({ x: c.x, y: c.phase, type: "scatter", mode: "lines", name: runLabelOf(runs[i]), line: { color: color(i) } })), {
+      draw(plot2, curves.map((c, i) => ({ x: c.x, y: c.phase, ...line(series[i]) })), {
         title: { text: "Phase" }, xaxis: { title: { text: "frequency (Hz)" }, type: "log" }, yaxis: { title: { text: "phase (°)" }, range: [-180, 180], dtick: 90 },
       });
     } else if (type === "signals") {
-      draw(plot, items.map((it, i) => {
-        const axis = it.meta?.axis || "x_m";
-        return { x: it.arrays[axis], y: it.arrays[v], type: "scatter", mode: "lines", name: runLabelOf(runs[i]), line: { color: color(i), width: 1 } };
-      }), { title: { text: nameUnit(v).label.replace(/^./, (c) => c.toUpperCase()) }, xaxis: { title: { text: "wheel position along the rail (m)" } }, yaxis: { title: { text: withUnit(v) } } });
+      // Each item's own axis (time for a hammer record, wheel position for a rolling run).
+      const titles = [...new Set(series.map((s) => signalAxisTitle(s.item)))];
+      draw(plot, series.map((s) => {
+        const axis = s.item.meta?.axis || "x_m";
+        return { x: s.item.arrays[axis], y: s.item.arrays[v], ...line(s, 1) };
+      }), { title: { text: nameUnit(v).label.replace(/^./, (c) => c.toUpperCase()) }, xaxis: { title: { text: titles.join(" / ") } }, yaxis: { title: { text: withUnit(v) } } });
     } else if (type === "spectrum") {
-      draw(plot, items.map((it, i) => ({ x: it.arrays.wavelength_m.map((w) => w * 1000), y: it.arrays[v], type: "scatter", mode: "lines", name: runLabelOf(runs[i]), line: { color: color(i) } })), {
+      draw(plot, series.map((s) => ({ x: s.item.arrays.wavelength_m.map((w) => w * 1000), y: s.item.arrays[v], ...line(s) })), {
         title: { text: "Spectrum over wavelength" }, xaxis: { title: { text: "wavelength λ (mm)" }, range: [0, 200] }, yaxis: { title: { text: withUnit(v) } },
       });
     } else if (type === "modes") {
       // Mode frequencies against their rank: how a constraint moves each family.
-      draw(plot, items.map((it, i) => {
-        const fam = it.meta?.families || [];
-        const f = it.arrays.frequency_hz.filter((_, k) => v === "all" || fam[k] === v);
-        return { x: f.map((_, k) => k + 1), y: f, type: "scatter", mode: "lines+markers", name: runLabelOf(runs[i]), line: { color: color(i) } };
+      draw(plot, series.map((s) => {
+        const fam = s.item.meta?.families || [];
+        const f = s.item.arrays.frequency_hz.filter((_, k) => v === "all" || fam[k] === v);
+        return { x: f.map((_, k) => k + 1), y: f, type: "scatter", mode: "lines+markers", name: s.name, line: { color: s.colour } };
       }), { title: { text: `Mode frequencies${v === "all" ? "" : ` (${v})`}` }, xaxis: { title: { text: "mode number (-)" } }, yaxis: { title: { text: "natural frequency (Hz)" } } });
     } else if (type === "table") {
       const labelOf = (r) => Object.entries(r).filter(([, x]) => typeof x !== "number").map(([, x]) => (typeof x === "object" ? JSON.stringify(x) : x)).join(" ") || "";
-      draw(plot, items.map((it, i) => {
-        const rows = it.meta?.rows || [];
-        return { x: rows.map((r, k) => labelOf(r) || String(k + 1)), y: rows.map((r) => r[v]), type: "bar", name: runLabelOf(runs[i]), marker: { color: color(i) } };
+      draw(plot, series.map((s) => {
+        const rows = s.item.meta?.rows || [];
+        return { x: rows.map((r, k) => labelOf(r) || String(k + 1)), y: rows.map((r) => r[v]), type: "bar", name: s.name, marker: { color: s.colour } };
       }), { title: { text: nameUnit(v).label.replace(/^./, (c) => c.toUpperCase()) }, barmode: "group", xaxis: { title: { text: "row" }, type: "category" }, yaxis: { title: { text: withUnit(v) } } });
     } else if (type === "ods") {
-      draw(plot, items.map((it, i) => {
-        const k = Object.keys(it.arrays).find((a) => a.startsWith("values"));
-        return { x: it.arrays.positions_m, y: it.arrays[k][Number(v)] || [], type: "scatter", mode: "lines+markers", name: runLabelOf(runs[i]), line: { color: color(i) } };
-      }), { title: { text: "ODS" }, xaxis: { title: { text: "position along the rail (m)" } }, yaxis: { title: { text: "Im(receptance) (m/N)" } } });
+      const f0 = series[0].item.arrays.frequency_hz[odsIndex];
+      draw(plot, series.map((s) => {
+        const k = Object.keys(s.item.arrays).find((a) => a.startsWith("values"));
+        const f = s.item.arrays.frequency_hz;
+        // Each run at its own line nearest the chosen frequency.
+        let j = 0;
+        for (let i = 1; i < f.length; i++) if (Math.abs(f[i] - f0) < Math.abs(f[j] - f0)) j = i;
+        const xs = s.item.arrays.positions_m;
+        const order = xs.map((_, i) => i).sort((a, b) => xs[a] - xs[b]);
+        return { x: order.map((i) => xs[i]), y: order.map((i) => s.item.arrays[k][j][i]), type: "scatter", mode: "lines+markers", name: `${s.name} (${fmt(f[j], 5)} Hz)`, line: { color: s.colour } };
+      }), { title: { text: `ODS at ${fmt(f0, 5)} Hz` }, xaxis: { title: { text: "position along the rail x (m)" } }, yaxis: { title: { text: `Im(H) in ${series[0].item.meta?.direction || "x"} (m/N)` } } });
     }
   }
-  itemSel.addEventListener("change", chooseItem);
-  sub.addEventListener("change", () => drawIt(itemSel.value.split("\u0000")[1]));
+  itemSel.addEventListener("change", () => chooseItem().catch(showError));
+  sub.addEventListener("change", () => drawIt(itemSel.value.split("\u0000")[1]).catch(showError));
+  const errorBox = h("p.error", { role: "alert", hidden: true });
+  view.append(errorBox);
+  function showError(err) {
+    errorBox.textContent = `Could not draw: ${err.message}`;
+    errorBox.hidden = false;
+  }
   await chooseItem();
 }
 
