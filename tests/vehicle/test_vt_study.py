@@ -10,7 +10,10 @@ SMALL = {"preset": "paper-track", "span_count": 8, "longitudinal": "degraded"}
 
 
 def _study(**extra):
-    data = {"kind": "vehicle_track", "model": SMALL, "run_length_m": 0.3, "mode_fmax_hz": 2000.0}
+    # The moving start: these checks are about the steady operating point
+    # (mean traction over a 0.18 m window, the start state); the paper start,
+    # the default, is checked in test_paper_start_defaults below.
+    data = {"kind": "vehicle_track", "model": SMALL, "run_length_m": 0.3, "mode_fmax_hz": 2000.0, "start": "moving"}
     data.update(extra)
     return parse_study(data)
 
@@ -121,3 +124,29 @@ def test_creep_slopes_in_the_linear_limit():
     c11 = contact.kalker()[0]
     assert s["dfx_dxi_n"] == pytest.approx(-g * a * b * c11, rel=0.02)
     assert s["dfx_dnormal"] == pytest.approx(2.0 / 3.0 * 0.004, rel=0.02)
+
+
+def test_paper_start_defaults():
+    # The defaults follow the paper: the start from static equilibrium with the
+    # rail at rest, the non-steady contact, the distributed seat; the summary
+    # echoes them. The start-up stays in the record: the creep force rises
+    # from zero (the torque is applied at t = 0) while the analysis window
+    # begins at settle_m.
+    study = parse_study({"kind": "vehicle_track", "model": SMALL, "run_length_m": 0.3, "mode_fmax_hz": 2000.0,
+                         "settle_m": 0.15})
+    assert (study.start, study.tangential_contact, study.model.seat) == ("paper", "fastsim-transient", "distributed")
+    res = run_study(study)
+    m = res.summary["method"]
+    assert (m["start"], m["tangential_contact"], m["seat"]) == ("paper", "fastsim-transient", "distributed")
+    assert res.summary["analysis_window_m"][0] == 0.15
+    assert res.summary["start_state"]["longitudinal_force_n"] == 0.0
+    assert res.summary["start_state"]["creepage"] == 0.0
+    # the second run of the same track reads the reduction from the disk cache
+    again = run_study(study)
+    assert again.summary["method"]["reduction_from_cache"] is True
+    assert again.summary["longitudinal_force"]["fluctuation_rms_n"] == res.summary["longitudinal_force"]["fluctuation_rms_n"]
+
+
+def test_settle_window_is_checked():
+    with pytest.raises(ValueError, match="settle_m"):
+        parse_study({"kind": "vehicle_track", "model": SMALL, "run_length_m": 0.3, "settle_m": 0.24})

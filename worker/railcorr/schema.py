@@ -100,6 +100,14 @@ class TrackModel(StrictModel):
             "stiffness/damping per fastening."
         ),
     )
+    seat: Literal["distributed", "points"] = Field(
+        "distributed",
+        description=(
+            "Beam fidelity: how a fastening supports the rail foot. 'distributed': the vertical, lateral and "
+            "(type-I/II, custom) longitudinal support spread uniformly over the 0.14 m seat with consistent nodal "
+            "loads, as a solid foot spreads it; 'points': the paper's 3 columns 70 mm apart (docs/vehicle-track.md)."
+        ),
+    )
     span_count: int = Field(34, ge=4, le=120, description="Number of sleeper spans (paper: 34).")
     sleeper_spacing_m: float = Field(
         0.6, ge=0.4, le=1.0, description="Sleeper spacing, m (paper: 0.6 m)."
@@ -402,6 +410,29 @@ class RollingStudyBase(StrictModel):
             "contact forces are within 1 % of a 7 kHz reduction, docs/vehicle-track.md)."
         ),
     )
+    start: Literal["paper", "moving"] = Field(
+        "paper",
+        description=(
+            "Start of the run: 'paper' (paper 2.1.1: static equilibrium under the wheel load with the rail at rest, "
+            "the wheel at forward speed V and spin V/R, the driving torque applied at t = 0) or 'moving' (the "
+            "quasi-static moving state with the set traction already in place)."
+        ),
+    )
+    torque_ramp_s: float = Field(
+        0.0, ge=0.0, le=0.05,
+        description="Paper start: the driving torque rises linearly over this time, s (0 = a step at t = 0).",
+    )
+    tangential_contact: Literal["fastsim-transient", "fastsim-steady"] = Field(
+        "fastsim-transient",
+        description=(
+            "Tangential contact: 'fastsim-transient' (Kalker's non-steady simplified theory: the patch keeps its "
+            "tangential state from step to step) or 'fastsim-steady' (steady FASTSIM at every step)."
+        ),
+    )
+    settle_m: float = Field(
+        0.1, ge=0.0, le=5.0,
+        description="Distance after position O left out of the analysis (the start-up; it stays in the record), m.",
+    )
 
     @property
     def speed_m_per_s(self) -> float:
@@ -414,6 +445,17 @@ class RollingStudyBase(StrictModel):
             raise ValueError(
                 f"traction_coefficient: must be below friction_coefficient ({self.friction_coefficient:g}), "
                 f"else the wheel spins (got {self.traction_coefficient:g})"
+            )
+        return self
+
+    @model_validator(mode="after")
+    def _window_left(self) -> "RollingStudyBase":
+        # at least 50 mm analysed (the band's wavelengths are 20-80 mm)
+        if self.settle_m > self.run_length_m - 0.02 - 0.05:
+            raise ValueError(
+                f"settle_m: must leave at least 0.05 m of analysis window before the last 0.02 m of the run, i.e. "
+                f"be at most {max(self.run_length_m - 0.07, 0.0):.3f} m for run_length_m {self.run_length_m:g} "
+                f"(got {self.settle_m:g})"
             )
         return self
 

@@ -529,7 +529,6 @@ def simulate(
     if transient_contact:
         b_static = contact.hertz.semi_axes_m(load)[1]
         travel = speed_m_per_s * dt_s
-        spin0 = vehicle.nominal_spin_per_m * (1.0 - xi0)
         if paper:
             # the wheel stands on the rail: the points in the patch hold no
             # tangential displacement yet (state zero over the static patch)
@@ -538,13 +537,29 @@ def simulate(
             patch.ux[:] = 0.0
             patch.uy[:] = 0.0
         else:
-            # roll the patch alone at the start creepage until it is renewed:
-            # the steady state the moving start assumes
-            x_pre = x_start_m - 2.5 * a_static
-            while x_pre < x_start_m - 0.5 * travel:
-                x_pre += travel
-                patch.step(x_pre, travel, dt_s, a_static, b_static, load, contact.friction_coefficient, xi0, 0.0,
-                           spin0, contact.shear_modulus_pa, c11, c22, c23)
+            # the steady state the moving start assumes, in the non-steady
+            # model's own discretisation (its steady force differs from the
+            # 32 x 16 steady FASTSIM's by up to ~1 %): the creepage that gives
+            # the set traction once the patch is renewed, then that state
+            def preroll(xi: float) -> float:
+                patch.klo[:] = 0
+                patch.khi[:] = -1
+                fx = 0.0
+                spin = vehicle.nominal_spin_per_m * (1.0 - xi)
+                # ends one step before O: the kernel's first step moves it there
+                for k in range(n_pre, 0, -1):
+                    fx = patch.step(x_start_m - k * travel, travel, dt_s, a_static, b_static, load,
+                                    contact.friction_coefficient, xi, 0.0, spin, contact.shear_modulus_pa, c11, c22,
+                                    c23)[0]
+                return fx
+
+            n_pre = int(np.ceil(2.5 * a_static / travel))
+
+            if fx0 != 0.0:
+                lo_xi, hi_xi = sorted((0.5 * xi0, 1.5 * xi0))
+                xi0 = float(brentq(lambda xi: preroll(xi) - fx0, lo_xi, hi_xi, xtol=1e-15, rtol=1e-10))
+            preroll(xi0)
+            state[ST_WHEEL_OMEGA] = (speed_m_per_s * (1.0 - xi0) - surface0) / vehicle.wheel_radius_m
     state0_omega = float(state[ST_WHEEL_OMEGA])
     done = 0
     while done < n_steps:

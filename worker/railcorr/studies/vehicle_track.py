@@ -17,7 +17,9 @@ band-pass filters run over the record from O before the window is cut.
 
 from __future__ import annotations
 
-from typing import Any
+import json
+from dataclasses import dataclass
+from typing import Any, Callable
 
 import numpy as np
 
@@ -26,7 +28,15 @@ from ..models.vehicle import vehicle_parameters
 from ..post.corrugation import bandpass, dominant_peaks, match_modes, resample_uniform, wavelength_psd
 from ..post.wear import differential_wear_m, wear_depth_m
 from ..results import ResultItem, StudyResult
-from ..solvers.transient import ContactParameters, WearGrid, reduction_from_modes, simulate
+from ..cache import cached_arrays
+from ..solvers.transient import (
+    ContactParameters,
+    TrackReduction,
+    TransientResult,
+    WearGrid,
+    reduction_from_modes,
+    simulate,
+)
 from . import Progress, ShouldStop, check_stop, scaled
 
 #: Distance after O left out of the analysis (wheel start-up), m.
@@ -73,8 +83,61 @@ def creep_sensitivities(contact: ContactParameters, veh, speed_m_per_s: float) -
     }
 
 
+def replay_contact(contact: ContactParameters, res, sin_gamma: float, window_m: tuple[float, float], x0_m: float,
+                   vary: str) -> np.ndarray:
+    """The non-steady contact alone, driven by one recorded input with the other held: Fx per step, N.
+
+    ``vary="creepage"`` replays the recorded creepage (and spin) at the mean
+    normal force of the analysis window; ``vary="normal_force"`` the recorded
+    normal force at the window's mean creepage and spin. The patch rolls over
+    the same rail positions with the same steps, so what comes out is the
+    force each input alone would give through the contact's own dynamics
+    (lag and amplitude fall at omega a / V ~ 1), which a slope of the steady
+    creep curve cannot tell.
+    """
+    from ..contact.fastsim_transient import TransientPatch
+
+    x = res["x_m"]
+    t = res["time_s"]
+    xi = res["creepage"]
+    normal = res["normal_force_n"]
+    spin = res["wheel_angular_speed_rad_per_s"] * sin_gamma / np.maximum(np.gradient(x, t), 1e-9)
+    rel = x - x0_m
+    win = (rel >= window_m[0]) & (rel <= window_m[1])
+    if vary == "creepage":
+        normal = np.full_like(normal, normal[win].mean())
+    elif vary == "normal_force":
+        xi = np.full_like(xi, xi[win].mean())
+        spin = np.full_like(spin, spin[win].mean())
+    else:
+        raise ValueError(f"vary: 'creepage' or 'normal_force' (got {vary!r})")
+    a1, b1 = contact.hertz.a_per_load_m, contact.hertz.b_per_load_m
+    c11, c22, c23 = contact.kalker()
+    a_max = a1 * max(float(normal.max()), 1.0) ** (1.0 / 3.0)
+    patch = TransientPatch(contact.grid_ny, contact.material_step_m, float(x[0]) - 0.05, 1.5 * a_max)
+    out = np.zeros(len(x))
+    dt = float(t[1] - t[0]) if len(t) > 1 else 1.0
+    travel = float(x[1] - x[0]) if len(x) > 1 else 0.0
+    # the patch state at the first step: rolled in with the first inputs
+    # (the run's own start carried its state from there)
+    cube = max(float(normal[0]), 0.0) ** (1.0 / 3.0)
+    n_pre = int(np.ceil(2.5 * a1 * cube / travel)) if travel > 0 else 0
+    for k in range(n_pre, 0, -1):
+        patch.step(float(x[0]) - k * travel, travel, dt, a1 * cube, b1 * cube, float(normal[0]),
+                   contact.friction_coefficient, float(xi[0]), 0.0, float(spin[0]), contact.shear_modulus_pa,
+                   c11, c22, c23)
+    prev = float(x[0]) - travel
+    for n in range(len(x)):
+        cube = max(float(normal[n]), 0.0) ** (1.0 / 3.0)
+        out[n] = patch.step(float(x[n]), float(x[n]) - prev, dt, a1 * cube, b1 * cube, float(normal[n]),
+                            contact.friction_coefficient, float(xi[n]), 0.0, float(spin[n]),
+                            contact.shear_modulus_pa, c11, c22, c23)[0]
+        prev = float(x[n])
+    return out
+
+
 def creepage_diagnosis(res, x0_m: float, speed_m_per_s: float, radius_m: float, window_m: tuple[float, float],
-                       sens: dict[str, float]) -> dict[str, Any]:
+                       sens: dict[str, float], replay: dict[str, np.ndarray] | None = None) -> dict[str, Any]:
     """What drives the longitudinal force fluctuation (20-80 mm band) in one run.
 
     The creepage is split exactly into the parts that make it up,
@@ -92,9 +155,15 @@ def creepage_diagnosis(res, x0_m: float, speed_m_per_s: float, radius_m: float, 
     Each part is band-passed like the forces; ``*_rms`` is its RMS and
     ``share`` its projection on the total band-passed creepage (the shares
     sum to 1; a negative share means it cancels part of the others).
-    The force is split to first order,
-    ``dFx = dFx/dxi * xi_bp + dFx/dN * N_bp``; ``linear_sum_rms_n`` against
-    ``actual_rms_n`` tells how well this linear view holds.
+    The force is split into what the creepage and what the normal force
+    would give on their own. Steady contact (``replay`` None): to first
+    order, ``dFx = dFx/dxi * xi_bp + dFx/dN * N_bp`` with the slopes of the
+    steady creep curve. Non-steady contact: ``replay`` holds the forces of
+    the contact alone driven by each recorded input with the other held
+    (:func:`replay_contact`), band-passed like the rest; the steady slopes
+    would overstate both at omega a / V ~ 1. ``linear_sum_rms_n`` against
+    ``actual_rms_n`` tells how well the split into two holds; ``method``
+    names the split used.
     """
     x_rel = res["x_m"] - x0_m
     lo, hi = window_m
@@ -122,8 +191,12 @@ def creepage_diagnosis(res, x0_m: float, speed_m_per_s: float, radius_m: float, 
     creep["share"] = {k: float(np.dot(val, total)) / norm for k, val in parts.items()}
     fx = band(res["longitudinal_force_n"])
     normal = band(res["normal_force_n"])
-    from_creep = sens["dfx_dxi_n"] * total
-    from_normal = sens["dfx_dnormal"] * normal
+    if replay is None:
+        from_creep = sens["dfx_dxi_n"] * total
+        from_normal = sens["dfx_dnormal"] * normal
+    else:
+        from_creep = band(replay["creepage"])
+        from_normal = band(replay["normal_force"])
     fnorm = float(np.dot(fx, fx)) or 1.0
     force = {
         "actual_rms_n": rms(fx),
@@ -134,6 +207,7 @@ def creepage_diagnosis(res, x0_m: float, speed_m_per_s: float, radius_m: float, 
                   "normal_force": float(np.dot(from_normal, fx)) / fnorm},
         "dfx_dxi_n": sens["dfx_dxi_n"],
         "dfx_dnormal": sens["dfx_dnormal"],
+        "method": "steady creep-curve slopes" if replay is None else "non-steady contact replayed per input",
     }
     return {"creepage_fluctuation": creep, "longitudinal_force_fluctuation_by_source": force}
 
@@ -160,28 +234,130 @@ def _reduce(model, modal, x_start_m: float, x_end_m: float, fmax_hz: float, patc
     return reduction
 
 
-def simulate_track(study, model_spec, progress: Progress, should_stop: ShouldStop) -> dict[str, Any]:
-    """Build, reduce, roll and post-process one track; returns summary blocks, items and raw parts."""
+#: Fields of a :class:`TrackReduction` kept in the disk cache (the optional ones when present).
+_REDUCTION_ARRAYS = ("x_grid_m", "shapes_z", "shapes_x", "omega2", "modal_damping", "diag_damping")
+_REDUCTION_OPTIONAL = ("static_z", "static_x", "shapes_x_axial", "static_xz", "static_xz_d2")
+#: Version of what the cached reduction holds; bump when its content changes.
+_REDUCTION_CACHE_FORMAT = 1
+
+
+@dataclass
+class ReducedTrack:
+    """A track ready for the transient: its reduction, the modes it came from and its layout.
+
+    ``modal_frequency_hz`` / ``modal_families`` list every mode of the modal
+    analysis (Hz; family names), not only those kept; ``origin_x_m`` is
+    position O and ``rail_x_range_m`` the rail's ends along x, m.
+    """
+
+    reduction: TrackReduction
+    modal_frequency_hz: np.ndarray
+    modal_families: list[str]
+    origin_x_m: float
+    rail_x_range_m: tuple[float, float]
+    from_cache: bool
+
+
+def reduced_track(study, model_spec, a_static_m: float, progress: Progress, stop_check: Callable[[], None],
+                  cache_dir=None) -> ReducedTrack:
+    """The track's modal reduction for ``study``'s run, from the disk cache when present (:mod:`railcorr.cache`).
+
+    The key is the whole model spec, the modal cut-off, the run's x range, the
+    shape-grid step, the patch half-length of the contact filter and the
+    participation floor (and, through the cache, the solver version): a
+    change of any of them computes a new reduction.
+    """
     from ..models import build_model
     from ..solvers.modal import modal_analysis
+    from ..track_layout import layout
 
-    progress(0.0, "assembling")
-    model = build_model(model_spec)
-    check_stop(should_stop)
-    modal = modal_analysis(model, study.mode_fmax_hz, progress=scaled(progress, 0.02, 0.3))
-    check_stop(should_stop)
-    x0 = float(model.origin_x_m)
+    # position O and the rail's ends from the layout alone (numpy), so a cache
+    # hit needs no FE assembly; the model built on a miss is checked against it
+    lay = layout(model_spec)
+    x0, lo, hi = float(lay["origin_m"]), 0.0, float(lay["length_m"])
     run = float(study.run_length_m)
-    lo, hi = model.rail_x_range_m
     margin = 0.05
     if x0 + run + margin > hi:
         raise ValueError(f"run_length_m: the run must end {margin} m before the rail end at {hi - x0:.3f} m from O")
+    x_from, x_to = max(lo, x0 - margin), x0 + run + margin
+    computed = []
+
+    def compute() -> dict[str, np.ndarray]:
+        progress(0.0, "assembling")
+        model = build_model(model_spec)
+        if abs(model.origin_x_m - x0) > 1e-9 or abs(model.rail_x_range_m[1] - hi) > 1e-9:
+            raise RuntimeError("the track model's origin or length differs from its layout")
+        stop_check()
+        modal = modal_analysis(model, study.mode_fmax_hz, progress=scaled(progress, 0.02, 0.3))
+        stop_check()
+        track = _reduce(model, modal, x_from, x_to, study.mode_fmax_hz, a_static_m)
+        arrays = {name: getattr(track, name) for name in _REDUCTION_ARRAYS}
+        arrays.update({name: getattr(track, name) for name in _REDUCTION_OPTIONAL if getattr(track, name) is not None})
+        arrays["info_json"] = np.array(json.dumps(track.info, sort_keys=True))
+        arrays["modal_frequency_hz"] = np.asarray(modal.frequency_hz, dtype=float)
+        arrays["modal_families"] = np.array(list(modal.families), dtype=str)
+        arrays["layout_m"] = np.array([float(model.origin_x_m), *map(float, model.rail_x_range_m)])
+        computed.append(True)
+        return arrays
+
+    key = {
+        "format": _REDUCTION_CACHE_FORMAT,
+        "model": model_spec.model_dump(mode="json"),
+        "mode_fmax_hz": float(study.mode_fmax_hz),
+        "x_range_m": [float(x_from), float(x_to)],
+        "shape_grid_m": SHAPE_GRID_M,
+        "patch_half_length_m": float(a_static_m),
+        "participation_floor": PARTICIPATION_FLOOR,
+    }
+    arrays = cached_arrays("vehicle-track-reduction", key, compute, cache_dir=cache_dir)
+    fields = {name: arrays[name] for name in _REDUCTION_ARRAYS}
+    fields.update({name: arrays.get(name) for name in _REDUCTION_OPTIONAL})
+    info = json.loads(str(arrays["info_json"][()]))
+    track = TrackReduction(info=info, **fields)
+    layout_m = arrays["layout_m"]
+    return ReducedTrack(track, arrays["modal_frequency_hz"], [str(f) for f in arrays["modal_families"]],
+                        float(layout_m[0]), (float(layout_m[1]), float(layout_m[2])), not computed)
+
+
+@dataclass
+class TrackRun:
+    """What :func:`simulate_track` returns: summary blocks, arrays for the result items, raw parts.
+
+    ``blocks`` are the summary blocks of one track; ``matches`` the
+    peak-to-mode matches; ``signals``, ``wear``, ``spectrum`` and
+    ``wear_map`` the arrays of the result items (SI units in the names);
+    ``longitudinal_modes_hz`` the track's longitudinal compression modes;
+    ``transient`` the raw :class:`~railcorr.solvers.transient.TransientResult`
+    and ``track`` the reduced track it ran on.
+    """
+
+    blocks: dict[str, Any]
+    matches: list[dict[str, Any]]
+    signals: dict[str, np.ndarray]
+    wear: dict[str, np.ndarray]
+    spectrum: dict[str, np.ndarray]
+    wear_map: dict[str, np.ndarray]
+    longitudinal_modes_hz: np.ndarray
+    transient: TransientResult
+    track: ReducedTrack
+
+
+def simulate_track(study, model_spec, progress: Progress, should_stop: ShouldStop) -> TrackRun:
+    """Reduce (or read from the cache), roll and post-process one track (module docstring)."""
+
+    def stop_check() -> None:
+        check_stop(should_stop)
+
     veh = vehicle_parameters(study.vehicle, study.traction_coefficient)
     spec = model_spec
     e, nu = spec.young_modulus_pa, spec.poisson_ratio
     hertz = wheel_rail_hertz(study.vehicle.wheel_radius_m, RAIL_54E1_CROWN_RADIUS_M, e, nu)
     a_static = hertz.semi_axes_m(veh.static_wheel_load_n)[0]
-    track = _reduce(model, modal, max(lo, x0 - margin), x0 + run + margin, study.mode_fmax_hz, a_static)
+    reduced = reduced_track(study, model_spec, a_static, progress, stop_check)
+    stop_check()
+    track = reduced.reduction
+    x0 = reduced.origin_x_m
+    run = float(study.run_length_m)
     progress(0.32, "reducing the track")
 
     contact = ContactParameters(hertz, study.friction_coefficient, e / (2 * (1 + nu)), nu)
@@ -189,14 +365,16 @@ def simulate_track(study, model_spec, progress: Progress, should_stop: ShouldSto
     grid = WearGrid(x0, SAMPLE_M, int(np.floor(run / SAMPLE_M)) + 1, np.linspace(-b_static, b_static, 11))
     speed = study.speed_m_per_s
     res = simulate(track, veh, contact, speed, x0, run, study.time_step_s, wear_grid=grid,
-                   progress=scaled(progress, 0.32, 0.95), should_stop=should_stop)
+                   progress=scaled(progress, 0.32, 0.95), stop_check=stop_check, start=study.start,
+                   tangential_contact=study.tangential_contact, torque_ramp_s=study.torque_ramp_s)
+    stop_check()
     progress(0.95, "post-processing")
 
     # --- signals over distance from O, resampled uniformly. Band-passes run
     # over the whole record (so their edge transients fall mostly in the
     # start-up part) and are then cut to the analysis window.
     x_rel = res["x_m"] - x0
-    a0, a1 = SETTLE_M, run - END_MARGIN_M
+    a0, a1 = float(study.settle_m), run - END_MARGIN_M
     xs_all, normal_all = resample_uniform(x_rel, res["normal_force_n"], SAMPLE_M, 0.0, a1)
     _, long_all = resample_uniform(x_rel, res["longitudinal_force_n"], SAMPLE_M, 0.0, a1)
     _, creep_all = resample_uniform(x_rel, res["creepage"], SAMPLE_M, 0.0, a1)
@@ -231,9 +409,13 @@ def simulate_track(study, model_spec, progress: Progress, should_stop: ShouldSto
         peak["sleeper_passing_order"] = peak["frequency_hz"] / sleeper_hz
     # One Hann segment over the window: bins of v / L in frequency.
     resolution_hz = speed / (xs[-1] - xs[0])
-    matches = match_modes(peaks_l, modal.frequency_hz, modal.families, tolerance_hz=resolution_hz)
+    matches = match_modes(peaks_l, reduced.modal_frequency_hz, reduced.modal_families, tolerance_hz=resolution_hz)
+    replay = None
+    if study.tangential_contact == "fastsim-transient":
+        replay = {vary: replay_contact(contact, res, veh.sin_contact_angle, (a0, a1), x0, vary)
+                  for vary in ("creepage", "normal_force")}
     diagnosis = creepage_diagnosis(res, x0, speed, study.vehicle.wheel_radius_m, (a0, a1),
-                                   creep_sensitivities(contact, veh, speed))
+                                   creep_sensitivities(contact, veh, speed), replay)
     blocks = {
         "diagnosis": diagnosis,
         "longitudinal_force": {"mean_n": float(np.mean(longitudinal)), "fluctuation_rms_n": rms["longitudinal"],
@@ -264,26 +446,22 @@ def simulate_track(study, model_spec, progress: Progress, should_stop: ShouldSto
         "longitudinal_force_psd_n2_m": psd_l,
         "differential_wear_psd_m2_m": np.interp(lam, lam_w[::-1], psd_w[::-1]) if len(lam_w) != len(lam) else psd_w,
     }
-    lf = [f for f, fam in zip(modal.frequency_hz, modal.families) if fam == "longitudinal"]
-    return {
-        "blocks": blocks, "matches": matches, "signals": signals, "wear": wear_arrays, "spectrum": spectrum,
-        "wear_map": {"x_m": grid.x_m - x0, "y_m": grid.y_m,
-                     "wear_m": wear_depth_m(res.frictional_work_j_per_m2, study.wear_coefficient_m2_per_n)},
-        "longitudinal_modes_hz": np.asarray(lf), "transient": res, "track": track, "model": model,
-        "modal": modal,
-    }
+    lf = [f for f, fam in zip(reduced.modal_frequency_hz, reduced.modal_families) if fam == "longitudinal"]
+    wear_map = {"x_m": grid.x_m - x0, "y_m": grid.y_m,
+                "wear_m": wear_depth_m(res.frictional_work_j_per_m2, study.wear_coefficient_m2_per_n)}
+    return TrackRun(blocks, matches, signals, wear_arrays, spectrum, wear_map, np.asarray(lf), res, reduced)
 
 
-def _items(parts: dict[str, Any], suffix: str = "") -> list[ResultItem]:
-    sig_cols = [k for k in parts["signals"] if k != "x_m"]
-    wear_cols = [k for k in parts["wear"] if k != "x_m"]
+def _items(parts: TrackRun, suffix: str = "") -> list[ResultItem]:
+    sig_cols = [k for k in parts.signals if k != "x_m"]
+    wear_cols = [k for k in parts.wear if k != "x_m"]
     items = [
-        ResultItem(f"contact_forces{suffix}", "signals", dict(parts["signals"]),
+        ResultItem(f"contact_forces{suffix}", "signals", dict(parts.signals),
                    {"axis": "x_m", "columns": sig_cols,
                     "description": "Contact forces on the wheel along the rail from position O (x_m), raw and "
                                    "20-80 mm band-passed; creepage = (wheel - railhead surface velocity) / V; "
                                    "lateral force from the spin of the coned tread (not fed back)."}),
-        ResultItem(f"wear{suffix}", "signals", dict(parts["wear"]),
+        ResultItem(f"wear{suffix}", "signals", dict(parts.wear),
                    {"axis": "x_m", "columns": wear_cols,
                     "description": "Rail wear depth on the running-band centre line (paper Eq. 1), initial "
                                    "differential wear (wear minus its > 200 mm trend) and its 20-80 mm band-pass."}),
@@ -291,34 +469,46 @@ def _items(parts: dict[str, Any], suffix: str = "") -> list[ResultItem]:
     return items
 
 
+def _method(study, parts: TrackRun | None = None) -> dict[str, Any]:
+    """The modelling choices of the run (start, contact, seat, window), echoed in the summary."""
+    out = {"start": study.start, "torque_ramp_s": float(study.torque_ramp_s),
+           "tangential_contact": study.tangential_contact, "seat": study.model.seat,
+           "settle_m": float(study.settle_m), "time_step_s": float(study.time_step_s),
+           "mode_fmax_hz": float(study.mode_fmax_hz)}
+    if parts is not None:
+        out["reduction_from_cache"] = bool(parts.track.from_cache)
+    return out
+
+
 def run(study, progress: Progress, should_stop: ShouldStop) -> StudyResult:
     """Kind ``vehicle_track``: one wheel over ``study.model`` (see the module docstring)."""
     parts = simulate_track(study, study.model, progress, should_stop)
     items = _items(parts)
-    peaks_meta = {"longitudinal_force": parts["blocks"]["longitudinal_force"]["peaks"],
-                  "normal_force": parts["blocks"]["normal_force"]["peaks"],
-                  "wear": parts["blocks"]["wear"]["peaks"]}
-    items.append(ResultItem("spectrum", "spectrum", dict(parts["spectrum"]),
-                            {"axis": "wavelength_m", "columns": [k for k in parts["spectrum"] if k != "wavelength_m"],
+    peaks_meta = {"longitudinal_force": parts.blocks["longitudinal_force"]["peaks"],
+                  "normal_force": parts.blocks["normal_force"]["peaks"],
+                  "wear": parts.blocks["wear"]["peaks"]}
+    items.append(ResultItem("spectrum", "spectrum", dict(parts.spectrum),
+                            {"axis": "wavelength_m", "columns": [k for k in parts.spectrum if k != "wavelength_m"],
                              "peaks": peaks_meta, "speed_m_per_s": study.speed_m_per_s,
-                             "longitudinal_modes_hz": parts["longitudinal_modes_hz"].tolist(),
+                             "longitudinal_modes_hz": parts.longitudinal_modes_hz.tolist(),
                              "description": "Welch PSD over wavelength of the band-passed signals."}))
-    items.append(ResultItem("mode_matches", "table", {}, {"rows": parts["matches"],
+    items.append(ResultItem("mode_matches", "table", {}, {"rows": parts.matches,
                             "description": "Longitudinal-force peaks (f = v / lambda) and the nearest longitudinal "
                                            "compression mode of the same track."}))
-    wm = parts["wear_map"]
+    wm = parts.wear_map
     items.append(ResultItem("wear_map", "signals", {"x_m": wm["x_m"], "y_m": wm["y_m"], "wear_m": wm["wear_m"]},
                             {"axis": "x_m", "columns": [], "rows": [{"y_m": float(y)} for y in wm["y_m"]],
                              "description": "Wear depth (ny, nx) across the running band (y_m) along the rail."}))
-    track = parts["track"]
-    summary = dict(parts["blocks"])
-    summary["analysis_window_m"] = [SETTLE_M, study.run_length_m - END_MARGIN_M]
-    summary["mode_matches"] = parts["matches"]
+    track = parts.track.reduction
+    summary = dict(parts.blocks)
+    summary["analysis_window_m"] = [float(study.settle_m), study.run_length_m - END_MARGIN_M]
+    summary["method"] = _method(study, parts)
+    summary["mode_matches"] = parts.matches
     summary["modes_kept"] = track.info.get("modes_kept")
-    summary["steps"] = parts["transient"].steps
-    # the quasi-static moving state the run starts from (creepage, approach,
-    # rail top, residual flexibilities, rail surface velocity V h w'' etc.), SI
-    summary["start_state"] = {k: float(v) for k, v in parts["transient"].initial.items()}
+    summary["steps"] = parts.transient.steps
+    # the state the run starts from (creepage, approach, rail top, residual
+    # flexibilities, rail surface velocity, wheel spin, Fx), SI
+    summary["start_state"] = {k: float(v) for k, v in parts.transient.initial.items()}
     summary["simulated_m"] = study.run_length_m
     return StudyResult(summary=summary, items=items)
 
@@ -345,11 +535,11 @@ def run_comparison(study, progress: Progress, should_stop: ShouldStop) -> StudyR
         label = _constraint_label(constraint)
         spec = study.model.model_copy(update={"longitudinal": constraint})
         parts = simulate_track(study, spec, _substep(progress, i, count, label), should_stop)
-        blocks = parts["blocks"]
+        blocks = parts.blocks
         results.append({"constraint": label, "diagnosis": blocks["diagnosis"],
                         "longitudinal_force": blocks["longitudinal_force"],
                         "normal_force": blocks["normal_force"], "wear": blocks["wear"],
-                        "mode_matches": parts["matches"]})
+                        "mode_matches": parts.matches})
         items.extend(_items(parts, f"_{label}"))
         rows.append({"constraint": label,
                      "longitudinal_force_fluctuation_rms_n": blocks["longitudinal_force"]["fluctuation_rms_n"],
@@ -364,4 +554,7 @@ def run_comparison(study, progress: Progress, should_stop: ShouldStop) -> StudyR
                                            "rank 1 = smallest longitudinal-force fluctuation."}))
     ranking = [rows[j]["constraint"] for j in order]
     return StudyResult(summary={"results": results, "ranking": ranking,
-                                "ranking_by": "longitudinal_force.fluctuation_rms_n (smallest first)"}, items=items)
+                                "ranking_by": "longitudinal_force.fluctuation_rms_n (smallest first)",
+                                "method": _method(study),
+                                "analysis_window_m": [float(study.settle_m), study.run_length_m - END_MARGIN_M]},
+                       items=items)
