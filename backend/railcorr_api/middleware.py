@@ -32,10 +32,6 @@ async def _send_json(send, status: int, body: dict) -> None:
     await send({"type": "http.response.body", "body": data})
 
 
-class _TooLarge(Exception):
-    pass
-
-
 class GuardMiddleware:
     """Refuses, before any route or authentication runs:
 
@@ -88,28 +84,39 @@ class GuardMiddleware:
                 return await _send_json(send_with_headers, 413, {"detail": f"request body over {self.limit} bytes"})
 
         started = False
+        refused = False
         received = 0
 
         async def limited_receive():
-            nonlocal received
+            nonlocal received, refused, started
+            if refused:
+                return {"type": "http.disconnect"}
             message = await receive()
             if message["type"] == "http.request":
                 received += len(message.get("body", b""))
                 if received > self.limit:
-                    raise _TooLarge()
+                    # Answer 413 now and tell the app the client is gone; the
+                    # rest of the body is never read.
+                    refused = True
+                    if not started:
+                        started = True
+                        await _send_json(send_with_headers, 413, {"detail": f"request body over {self.limit} bytes"})
+                    return {"type": "http.disconnect"}
             return message
 
         async def tracking_send(message):
             nonlocal started
+            if refused:
+                return  # the 413 went out; whatever the app answers after it is dropped
             if message["type"] == "http.response.start":
                 started = True
             await send_with_headers(message)
 
         try:
             await self.app(scope, limited_receive, tracking_send)
-        except _TooLarge:
-            if not started:
-                await _send_json(send_with_headers, 413, {"detail": f"request body over {self.limit} bytes"})
+        except Exception:
+            if not refused:
+                raise
 
 
 _SECRET_PARAM = re.compile(r"(?i)\b(token|sig)=[^&\s\"']*")
