@@ -16,6 +16,7 @@ import anyio
 from fastapi import FastAPI, Request
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
+from starlette.middleware.gzip import GZipMiddleware
 from sqlalchemy.exc import TimeoutError as PoolTimeout
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
@@ -101,6 +102,9 @@ def create_app(settings: Settings | None = None, enqueue: Callable[[str, int], N
     app.state.settings = settings
     app.state.runtime = rt
     app.add_middleware(GuardMiddleware, max_body_bytes=settings.max_body_bytes)
+    # gzip for JSON, CSV, UFF and the dashboard's scripts (plotly.min.js: 4.8 MB -> about 1.5 MB);
+    # Starlette leaves event streams uncompressed.
+    app.add_middleware(GZipMiddleware, minimum_size=1024, compresslevel=6)
 
     @app.exception_handler(service.NotFound)
     async def _not_found(_: Request, exc: service.NotFound):

@@ -1,4 +1,7 @@
-"""Export of result items: JSON, CSV, NumPy and UFF (58 for FRFs, 55 for modes).
+"""Export of result items: JSON, CSV, NumPy and UFF (58 for FRFs, coherence, signals, spectra; 55 for modes).
+
+CSV and UFF come from ``railcorr.export_files`` (numpy/pyuff only), the
+writers the CLI uses too.
 
 Layouts of the items are those of ``railcorr.results``. UFF files are written
 with pyuff, the maintained Python reader/writer of the Universal File Format:
@@ -24,9 +27,10 @@ from typing import Any
 
 import numpy as np
 
+from railcorr import export_files
 from railcorr.results import ResultItem
 
-from .service import array_to_npy
+from .npy import array_to_npy
 
 DIRECTION_CODES = {"x": 1, "y": 2, "z": 3}
 
@@ -34,11 +38,12 @@ DIRECTION_CODES = {"x": 1, "y": 2, "z": 3}
 def formats_for(item_type: str, meta: dict[str, Any], shapes: dict[str, list[int]]) -> list[str]:
     """Formats an item can be exported in."""
     formats = ["json", "npy"]
-    if item_type == "table" or _axis_name(meta, shapes) is not None:
+    if item_type in ("table", "modes") or _axis_name(meta, shapes) is not None:
         formats.insert(1, "csv")
     if item_type == "table" and not shapes:
         formats.remove("npy")
-    if item_type in ("frf", "modes"):
+    if item_type in ("frf", "modes") or (item_type == "signals" and _axis_name(meta, shapes) is not None) or (
+            item_type == "spectrum" and "wavelength_m" in shapes):
         formats.append("uff")
     return formats
 
@@ -74,80 +79,9 @@ def item_to_json(item: ResultItem) -> dict[str, Any]:
     return {"name": item.name, "type": item.type, "meta": item.meta, "arrays": arrays}
 
 
-def _row_label(meta: dict[str, Any], index: int) -> str:
-    rows = meta.get("rows")
-    if isinstance(rows, list) and index < len(rows) and isinstance(rows[index], dict):
-        row = rows[index]
-        if "position" in row:
-            return f"p{row['position']}{row.get('direction', '')}"
-        return "_".join(f"{v}" for v in row.values())
-    return str(index)
-
-
-def item_to_csv(item: ResultItem) -> str:
-    """A CSV table: the item's axis and every array aligned with it (complex split into _re/_im).
-
-    2D arrays give one column per row (labelled from ``meta["rows"]``, e.g.
-    ``receptance_m_per_n[p3x]_re``). Tables (``meta["rows"]``) become one CSV
-    row per dict. Arrays not aligned with the axis, and 3D arrays (mode
-    shapes), are left out; get them as JSON or ``.npy``.
-    """
-    out = io.StringIO()
-    writer = csv.writer(out, lineterminator="\n")
-    shapes = {k: list(v.shape) for k, v in item.arrays.items()}
-    axis = _axis_name(item.meta, shapes)
-    if axis is None:
-        rows = item.meta.get("rows") or []
-        keys: list[str] = []
-        for row in rows:
-            for k in row:
-                if k not in keys:
-                    keys.append(k)
-        writer.writerow(keys)
-        for row in rows:
-            writer.writerow([_cell(row.get(k)) for k in keys])
-        return out.getvalue()
-    n = item.arrays[axis].shape[0]
-    headers = [axis]
-    columns = [np.asarray(item.arrays[axis])]
-    for name, arr in item.arrays.items():
-        if name == axis:
-            continue
-        arr = np.asarray(arr)
-        if arr.ndim >= 2 and arr.shape[0] != n and arr.shape[-1] == n:
-            arr = np.moveaxis(arr, -1, 0)  # (rows, n) -> (n, rows)
-        # 3D arrays (mode shapes: mode x position x direction) do not fit one
-        # table; they are in the JSON and .npy forms.
-        if arr.ndim == 0 or arr.ndim > 2 or arr.shape[0] != n:
-            continue
-        flat = arr.reshape(n, -1)
-        labels = item.meta.get("energy_components") if name == "energy_fractions" else None
-        for j in range(flat.shape[1]):
-            if flat.shape[1] == 1:
-                label = name
-            elif isinstance(labels, list) and j < len(labels):
-                label = f"{name}[{labels[j]}]"
-            else:
-                label = f"{name}[{_row_label(item.meta, j)}]"
-            if np.iscomplexobj(flat):
-                headers += [f"{label}_re", f"{label}_im"]
-                columns += [flat[:, j].real, flat[:, j].imag]
-            else:
-                headers.append(label)
-                columns.append(flat[:, j])
-    writer.writerow(headers)
-    table = np.column_stack(columns) if columns else np.zeros((0, 0))
-    for line in table:
-        writer.writerow([_cell(v) for v in line])
-    return out.getvalue()
-
-
-def _cell(value: Any) -> str:
-    if value is None:
-        return ""
-    if isinstance(value, (float, np.floating)):
-        return repr(float(value)) if math.isfinite(value) else ""
-    return str(value)
+def item_to_csv(item: ResultItem, damping_ratio: float | None = None) -> str:
+    """CSV with ``name [unit]`` headers, float64 axis (``railcorr.export_files.item_to_csv``)."""
+    return export_files.item_to_csv(item, damping_ratio)
 
 
 def item_to_npy(item: ResultItem, array: str | None) -> tuple[bytes, str, str]:
@@ -166,97 +100,109 @@ def item_to_npy(item: ResultItem, array: str | None) -> tuple[bytes, str, str]:
     return buf.getvalue(), "application/zip", f"{item.name}.npz"
 
 
-def uff_datasets(item: ResultItem) -> list[dict[str, Any]]:
-    """The pyuff dataset dicts of an ``frf`` (UFF 58) or ``modes`` (UFF 15 + 55) item."""
-    import pyuff
+def uff_datasets(item: ResultItem, damping_ratio: float | None = None) -> list[dict[str, Any]]:
+    """The pyuff dataset dicts of an item (``railcorr.export_files.uff_datasets``)."""
+    return export_files.uff_datasets(item, damping_ratio)
 
-    if item.type == "frf":
-        freq = np.asarray(item.arrays["frequency_hz"], dtype=float)
-        rec = np.atleast_2d(np.asarray(item.arrays["receptance_m_per_n"], dtype=complex))
-        rows = item.meta.get("rows") or [{} for _ in range(rec.shape[0])]
+
+def item_to_uff(item: ResultItem, damping_ratio: float | None = None) -> bytes:
+    """The UFF file (ASCII): 58 for FRFs, coherence, time signals and spectra; 15 + 55 for modes."""
+    return export_files.item_to_uff(item, damping_ratio)
+
+
+def parse_rows(item: ResultItem, text: str | None) -> list[int] | None:
+    """``rows`` query of an FRF item: ``"reference"`` (the excitation point's row, else the first) or ``"0,3,7"``.
+
+    ValueError with the allowed values for anything else.
+    """
+    if text is None or item.type != "frf":
+        return None
+    count = len(item.meta.get("rows") or [])
+    if text == "reference":
         ref = item.meta.get("reference") or {}
-        ref_node = int(ref.get("position", 1))
-        ref_dir = DIRECTION_CODES.get(str(ref.get("direction", "x")), 1)
-        uniform = freq.size > 1 and np.allclose(np.diff(freq), freq[1] - freq[0], rtol=1e-9, atol=0.0)
-        sets = []
-        for i in range(rec.shape[0]):
-            row = rows[i] if i < len(rows) else {}
-            sets.append(pyuff.prepare_58(
-                binary=0,
-                id1=f"{item.name} receptance",
-                id2=f"x_m={row.get('x_m', '')}",
-                id3="RailCorr FE",
-                id4="",
-                id5="",
-                func_type=4,
-                rsp_node=int(row.get("position", i + 1)),
-                rsp_dir=DIRECTION_CODES.get(str(row.get("direction", "x")), 1),
-                ref_node=ref_node,
-                ref_dir=ref_dir,
-                ord_data_type=6,  # complex double precision
-                num_pts=int(freq.size),
-                abscissa_spacing=1 if uniform else 0,
-                abscissa_min=float(freq[0]) if freq.size else 0.0,
-                abscissa_inc=float(freq[1] - freq[0]) if uniform else 0.0,
-                abscissa_spec_data_type=18,
-                abscissa_axis_units_lab="Hz",
-                ordinate_spec_data_type=8,
-                ordinate_axis_units_lab="m",
-                orddenom_spec_data_type=13,
-                orddenom_axis_units_lab="N",
-                data=rec[i],
-                x=freq,
-            ))
-        return sets
-    if item.type == "modes":
-        freq = np.asarray(item.arrays["frequency_hz"], dtype=float)
-        shapes = np.asarray(item.arrays["shapes"], dtype=float)
-        positions = np.asarray(item.arrays.get("positions_m", np.arange(shapes.shape[1])), dtype=float)
-        nodes = np.arange(1, positions.size + 1, dtype=int)  # pyuff wants integer node numbers
-        sets = [pyuff.prepare_15(node_nums=nodes, def_cs=np.zeros_like(nodes), disp_cs=np.zeros_like(nodes),
-                                 color=np.ones_like(nodes), x=positions, y=np.zeros(positions.size),
-                                 z=np.zeros(positions.size))]
-        families = item.meta.get("families") or []
-        for m in range(freq.size):
-            label = families[m] if m < len(families) else ""
-            sets.append(pyuff.prepare_55(
-                id1=f"{item.name} mode {m + 1}",
-                id2=str(label),
-                id3="RailCorr FE",
-                id4="mass-normalised railhead displacements",
-                id5="",
-                model_type=1,
-                analysis_type=2,  # normal mode
-                data_ch=2,  # 3 DOF translations per node
-                spec_data_type=8,  # displacement
-                data_type=2,  # real
-                n_data_per_node=3,
-                r1=shapes[m, :, 0], r2=shapes[m, :, 1], r3=shapes[m, :, 2],
-                load_case=1,
-                mode_n=m + 1,
-                freq=float(freq[m]),
-                modal_m=1.0,
-                modal_damp_vis=0.0,
-                modal_damp_his=0.0,
-                node_nums=nodes,
-            ))
-        return sets
-    raise ValueError(f"UFF export exists for frf and modes items, not {item.type}")
-
-
-def item_to_uff(item: ResultItem) -> bytes:
-    """The UFF file (ASCII) of an ``frf`` or ``modes`` item."""
-    import pyuff
-
-    datasets = uff_datasets(item)
-    fd, path = tempfile.mkstemp(suffix=".uff")
-    os.close(fd)
-    os.remove(path)  # pyuff appends to an existing file; start from none
+        for i, row in enumerate(item.meta.get("rows") or []):
+            if row.get("position") == ref.get("position") and row.get("direction") == ref.get("direction"):
+                return [i]
+        return [0]
     try:
-        uff = pyuff.UFF(path)
-        uff.write_sets(datasets, mode="add")
-        with open(path, "rb") as fh:
-            return fh.read()
-    finally:
-        if os.path.exists(path):
-            os.remove(path)
+        out = [int(p) for p in text.split(",") if p.strip()]
+    except ValueError:
+        out = []
+    if not out or any(r < 0 or r >= count for r in out):
+        raise ValueError(f"'reference' or comma-separated row indices from 0 to {count - 1}")
+    return out
+
+
+def display_json(item: ResultItem, max_points: int | None = None, rows: list[int] | None = None) -> dict[str, Any]:
+    """The JSON form for drawing: only the chosen rows of 2-D FRF arrays, long axes thinned.
+
+    ``rows``: indices of the response rows of an ``frf`` item to send (the
+    others come as ``null``; ``meta["rows_sent"]`` lists the sent ones).
+    ``max_points``: a 1-D axis longer than this is thinned to about that many
+    points by keeping, in each bucket of consecutive samples, the first, the
+    smallest and the largest value of every aligned array (peaks and troughs
+    stay visible; ``meta["decimated_from"]`` gives the original length).
+    Values are rounded to 7 significant digits (float32 precision, far below
+    what a plot shows) to keep the text short.
+    """
+    arrays = dict(item.arrays)
+    meta = dict(item.meta)
+    if item.type == "frf" and rows is not None:
+        for name, arr in list(arrays.items()):
+            a = np.asarray(arr)
+            if a.ndim == 2:
+                arrays[name] = a[sorted(set(r for r in rows if 0 <= r < a.shape[0]))]
+        meta["rows_sent"] = sorted(set(r for r in rows if 0 <= r < max((np.shape(a)[0] for a in arrays.values() if np.ndim(a) == 2), default=0)))
+    axis = meta.get("axis") if meta.get("axis") in arrays else None
+    if max_points and axis is not None and np.ndim(arrays[axis]) == 1 and arrays[axis].shape[0] > max_points:
+        n = arrays[axis].shape[0]
+        keep = _envelope_indices(item, axis, n, max_points)
+        for name, arr in list(arrays.items()):
+            a = np.asarray(arr)
+            if a.ndim >= 1 and a.shape[0] == n:
+                arrays[name] = a[keep]
+            elif a.ndim == 2 and a.shape[1] == n:
+                arrays[name] = a[:, keep]
+        meta["decimated_from"] = int(n)
+    out: dict[str, Any] = {}
+    for name, arr in arrays.items():
+        a = np.asarray(arr)
+        if np.iscomplexobj(a):
+            out[name] = {"re": _finite_list(_round(a.real)), "im": _finite_list(_round(a.imag))}
+        else:
+            out[name] = _finite_list(_round(a) if a.dtype.kind == "f" and name != axis else a)
+    return {"name": item.name, "type": item.type, "meta": meta, "arrays": out}
+
+
+def _round(a: np.ndarray) -> np.ndarray:
+    """float64 values nearest to 7 significant decimal digits (so JSON writes at most 7 digits)."""
+    if a.dtype.kind != "f" or a.size == 0:
+        return a
+    finite = np.isfinite(a)
+    out = np.array(a, dtype=np.float64)
+    out[finite] = np.char.mod("%.7g", a[finite]).astype(np.float64)
+    return out
+
+
+def _envelope_indices(item: ResultItem, axis: str, n: int, max_points: int) -> np.ndarray:
+    """Indices kept when thinning an axis of length n to about max_points: per bucket the first, min and max."""
+    buckets = max(1, max_points // 3)
+    edges = np.linspace(0, n, buckets + 1).astype(int)
+    keep = {0, n - 1}
+    for name, arr in item.arrays.items():
+        if name == axis:
+            continue
+        a = np.asarray(arr)
+        if a.ndim >= 1 and a.shape[0] == n:
+            flat = np.abs(a.reshape(n, -1)).max(axis=1) if np.iscomplexobj(a) else a.reshape(n, -1).mean(axis=1)
+        elif a.ndim == 2 and a.shape[1] == n:
+            flat = np.abs(a).max(axis=0) if np.iscomplexobj(a) else a.mean(axis=0)
+        else:
+            continue
+        for lo, hi in zip(edges[:-1], edges[1:]):
+            if hi <= lo:
+                continue
+            seg = flat[lo:hi]
+            keep.update((lo, lo + int(np.argmin(seg)), lo + int(np.argmax(seg))))
+        break  # the first aligned array sets the buckets' extremes
+    return np.array(sorted(keep))

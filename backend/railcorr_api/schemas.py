@@ -145,6 +145,7 @@ class RunOut(BaseModel):
     revision: int = Field(description="Change counter of the run (increases on every change).")
     cancel_requested: bool = Field(
         False, description="True once a cancel was acknowledged; the run then ends 'cancelled' (never 'succeeded').")
+    owner: str | None = Field(None, description="Name of the user who submitted the run (null for runs archived before owners were kept).")
 
 
 class RunList(BaseModel):

@@ -23,6 +23,7 @@ from __future__ import annotations
 import hashlib
 import json
 import math
+import re
 from datetime import datetime, timedelta, timezone
 from typing import Any, Callable, Iterable
 
@@ -140,6 +141,7 @@ def run_to_dict(run: Run) -> dict[str, Any]:
         "attempts": run.attempts,
         "revision": run.revision,
         "cancel_requested": bool(run.cancel_requested),
+        "owner": run.owner,
     }
 
 
@@ -177,6 +179,7 @@ def create_run(
     notes: str = "",
     fresh: bool = False,
     dedupe: bool = False,
+    owner: str | None = None,
 ) -> tuple[Run, bool]:
     """Add a run of a validated (non-sweep) study; returns ``(run, needs_enqueue)``.
 
@@ -208,6 +211,7 @@ def create_run(
         queued_at=now,
         updated_at=now,
         status=Q,
+        owner=owner,
     )
     source = None
     if not fresh:
@@ -258,9 +262,27 @@ def _in_flight(session: Session, team_id: int, key: str) -> Run | None:
                                             Run.status.in_(IN_FLIGHT_STATUSES)))
 
 
+#: Shortest id prefix accepted for a run or sweep (the 8 characters the dashboard shows).
+SHORT_ID_MIN = 8
+
+
+def _by_prefix(session: Session, model: Any, team_id: int, ident: str, what: str) -> Any:
+    """The row of the team whose id starts with ``ident`` (at least SHORT_ID_MIN characters)."""
+    if len(ident) < SHORT_ID_MIN or len(ident) >= 36 or not re.fullmatch(r"[0-9a-fA-F-]+", ident):
+        raise NotFound(f"{what} {ident}")
+    rows = session.scalars(select(model).where(model.team_id == team_id, model.id.like(f"{ident.lower()}%")).limit(2)).all()
+    if not rows:
+        raise NotFound(f"{what} {ident}")
+    if len(rows) > 1:
+        raise Conflict(f"{what} id {ident} is ambiguous: give more characters")
+    return rows[0]
+
+
 def get_run(session: Session, team_id: int, run_id: str) -> Run:
-    """The run ``run_id`` of the team, else :class:`NotFound`."""
+    """The run ``run_id`` (full id, or a prefix of at least 8 characters) of the team, else :class:`NotFound`."""
     run = session.get(Run, run_id)
+    if run is None and len(run_id) < 36:
+        return _by_prefix(session, Run, team_id, run_id, "run")
     if run is None or run.team_id != team_id:
         raise NotFound(f"run {run_id}")
     return run
@@ -273,6 +295,35 @@ def parse_param_filter(text: str) -> tuple[str, str]:
     if not sep or not path:
         raise ValueError("param must be PATH=VALUE, e.g. model.constraint=3")
     return path, value
+
+
+_PARAM_OPS = (">=", "<=", "!=", ">", "<", "=")
+
+
+def parse_param_condition(text: str) -> tuple[str, str, str]:
+    """``"speed_kmh>100"`` -> ``("speed_kmh", ">", "100")``; operators >=, <=, !=, >, <, =.
+
+    The comparison operators need a number; ValueError (naming the form) otherwise.
+    """
+    at = min(((text.find(op), -len(op), op) for op in _PARAM_OPS if op in text), default=None)
+    if at is None:
+        raise ValueError("param must be PATH=VALUE or PATH>VALUE (also >=, <, <=, !=), e.g. speed_kmh>100")
+    pos, _, op = at
+    path, value = text[:pos].strip(), text[pos + len(op):].strip()
+    if not path or not value:
+        raise ValueError("param must be PATH=VALUE or PATH>VALUE (also >=, <, <=, !=), e.g. speed_kmh>100")
+    if op not in ("=", "!="):
+        try:
+            number = float(value)
+        except ValueError:
+            raise ValueError(f"param {path}{op}{value}: {op} needs a number") from None
+        if not math.isfinite(number):
+            raise ValueError(f"param {path}{op}{value}: {op} needs a finite number")
+    return path, op, value
+
+
+#: Sort keys of list_runs ("-KEY" for descending).
+RUN_SORT_KEYS = ("created_at", "kind", "status", "elapsed_s", "owner", "progress")
 
 
 def escape_like(text: str) -> str:
@@ -295,8 +346,12 @@ def list_runs(
     q: str | None = None,
     limit: int = 50,
     offset: int = 0,
+    sort: str | None = None,
 ) -> tuple[list[Run], int]:
-    """Runs of a team matching every given filter, newest first, and the total count."""
+    """Runs of a team matching every given filter, newest first (or by ``sort``), and the total count.
+
+    ``params``: ``PATH=VALUE`` or a range ``PATH>VALUE`` (>=, <, <=, != too) on the validated spec.
+    """
     conds = [Run.team_id == team_id]
     if kind:
         conds.append(Run.kind == kind)
@@ -313,7 +368,13 @@ def list_runs(
     if created_before:
         conds.append(Run.created_at <= created_before)
     for text in params or []:
-        path, value = parse_param_filter(text)
+        path, op, value = parse_param_condition(text)
+        if op in (">", ">=", "<", "<="):
+            number = float(value)
+            cmp = {">": RunParam.value_num > number, ">=": RunParam.value_num >= number,
+                   "<": RunParam.value_num < number, "<=": RunParam.value_num <= number}[op]
+            conds.append(select(RunParam.run_id).where(RunParam.run_id == Run.id, RunParam.path == path, cmp).exists())
+            continue
         match = RunParam.value_text == value
         try:
             number = float(value)
@@ -325,7 +386,8 @@ def list_runs(
             match = or_(match, and_(RunParam.value_num >= number - tol, RunParam.value_num <= number + tol))
         if value.lower() in ("true", "false"):
             match = or_(match, RunParam.value_text == value.lower())
-        conds.append(select(RunParam.run_id).where(RunParam.run_id == Run.id, RunParam.path == path, match).exists())
+        cond = select(RunParam.run_id).where(RunParam.run_id == Run.id, RunParam.path == path, match).exists()
+        conds.append(~cond if op == "!=" else cond)
     if q:
         like = f"%{escape_like(q.lower())}%"
         conds.append(
@@ -337,9 +399,14 @@ def list_runs(
         )
     where = and_(*conds)
     total = session.scalar(select(func.count()).select_from(Run).where(where)) or 0
-    rows = session.scalars(
-        select(Run).where(where).order_by(Run.created_at.desc(), Run.id.desc()).limit(limit).offset(offset)
-    ).all()
+    order = [Run.created_at.desc(), Run.id.desc()]
+    if sort:
+        key = sort.lstrip("-")
+        if key not in RUN_SORT_KEYS:
+            raise ValueError(f"sort must be one of {', '.join(RUN_SORT_KEYS)}, optionally with a leading - (descending)")
+        column = getattr(Run, key)
+        order = [column.desc() if sort.startswith("-") else column.asc(), *order]
+    rows = session.scalars(select(Run).where(where).order_by(*order).limit(limit).offset(offset)).all()
     return list(rows), int(total)
 
 
@@ -542,7 +609,8 @@ def study_to_dict(session: Session, study: Study) -> dict[str, Any]:
 # Sweeps
 # --------------------------------------------------------------------------
 def create_sweep(
-    session: Session, team_id: int, sweep_study: Any, *, study_id: str | None, tags: Iterable[str]
+    session: Session, team_id: int, sweep_study: Any, *, study_id: str | None, tags: Iterable[str],
+    owner: str | None = None,
 ) -> tuple[Sweep, list[tuple[Run, bool]]]:
     """Fan a validated sweep out into one run per grid point (each one may be a cache hit)."""
     _check_study(session, team_id, study_id)
@@ -552,7 +620,7 @@ def create_sweep(
     session.flush()
     runs = []
     for index, (assignment, point) in enumerate(sweep_study.points()):
-        run, needs = create_run(session, team_id, point, study_id=study_id, sweep_id=sweep.id, tags=tags)
+        run, needs = create_run(session, team_id, point, study_id=study_id, sweep_id=sweep.id, tags=tags, owner=owner)
         session.add(SweepPoint(sweep_id=sweep.id, index=index, assignment=assignment, run_id=run.id))
         runs.append((run, needs))
     session.flush()
@@ -578,6 +646,8 @@ def runs_changed_since(session: Session, team_id: int, since: datetime) -> list[
 
 def get_sweep(session: Session, team_id: int, sweep_id: str) -> Sweep:
     sweep = session.get(Sweep, sweep_id)
+    if sweep is None and len(sweep_id) < 36:
+        return _by_prefix(session, Sweep, team_id, sweep_id, "sweep")
     if sweep is None or sweep.team_id != team_id:
         raise NotFound(f"sweep {sweep_id}")
     return sweep

@@ -88,8 +88,9 @@ def test_csv_json_npy_forms():
     item = frf_item()
     text = export.item_to_csv(item)
     header = text.splitlines()[0].split(",")
-    assert header == ["frequency_hz", "receptance_m_per_n[p1x]_re", "receptance_m_per_n[p1x]_im",
-                      "receptance_m_per_n[p4z]_re", "receptance_m_per_n[p4z]_im"]
+    # "name [unit]" headers, the row (read-out position and direction) named (issue 11).
+    assert header == ["frequency [Hz]", "receptance re p01x [m/N]", "receptance im p01x [m/N]",
+                      "receptance re p04z [m/N]", "receptance im p04z [m/N]"]
     table = np.loadtxt(io.StringIO(text), delimiter=",", skiprows=1)
     # repr() of a float64 parses back to the same float: exact.
     np.testing.assert_array_equal(table[:, 3] + 1j * table[:, 4], item.arrays["receptance_m_per_n"][1])
@@ -101,7 +102,9 @@ def test_csv_json_npy_forms():
     assert back.dtype == np.complex128 and media == "application/octet-stream"
     np.testing.assert_array_equal(back, item.arrays["receptance_m_per_n"])
     modes_csv = export.item_to_csv(modes_item()).splitlines()[0]
-    assert "energy_fractions[torsion]" in modes_csv and "shapes" not in modes_csv
+    # One row per mode: number, family, frequency, damping, energy shares and the shape (issue 11).
+    assert modes_csv.startswith("mode number [-],family,frequency [Hz],modal damping ratio [-]")
+    assert "energy share torsion [-]" in modes_csv and "shape p01" in modes_csv
 
 
 def test_json_has_no_nan():

@@ -39,6 +39,9 @@ def get_result(
     name: str = ItemName,
     format: str = Query("json", pattern="^(json|csv|npy|uff)$", description="json, csv, npy or uff."),
     array: str | None = Query(None, max_length=200, description="npy only: the array to download (else every array as .npz)."),
+    view: str | None = Query(None, pattern="^(display)$", description="json only: 'display' for drawing: values to 7 significant digits."),
+    rows: str | None = Query(None, max_length=2000, description="json, frf items: the response rows to send, 'reference' or indices '0,3,7' (others come as absent; meta.rows_sent)."),
+    max_points: int | None = Query(None, ge=100, le=1_000_000, description="json: thin a longer axis to about this many points (min/max envelope; meta.decimated_from)."),
 ) -> Response:
     run = service.get_run(session, user.team_id, run_id)
     if name == service.SUMMARY_ITEM:
@@ -51,10 +54,19 @@ def get_result(
     if format not in export.formats_for(item.type, item.meta, {k: list(v.shape) for k, v in item.arrays.items()}):
         raise invalid([{"field": "format", "message": f"result {name} of type {item.type} has no {format} form"}])
     base = f"{run.id[:8]}-{name}"
+    # The modal damping the study used, for runs archived before the modes item carried it.
+    damping = item.meta.get("modal_damping_ratio", (run.spec or {}).get("modal_damping_ratio")) if item.type == "modes" else None
     if format == "json":
-        return JSONResponse(export.item_to_json(item))
+        if view or rows is not None or max_points is not None:
+            try:
+                chosen = export.parse_rows(item, rows)
+            except ValueError as exc:
+                raise invalid([{"field": "rows", "message": str(exc)}]) from None
+            return JSONResponse(export.display_json(item, max_points=max_points, rows=chosen))
+        return JSONResponse(export.item_to_json(item),
+                            headers={"Content-Disposition": f'attachment; filename="{base}.json"'})
     if format == "csv":
-        return Response(export.item_to_csv(item), media_type="text/csv",
+        return Response(export.item_to_csv(item, damping), media_type="text/csv",
                         headers={"Content-Disposition": f'attachment; filename="{base}.csv"'})
     if format == "npy":
         try:
@@ -63,7 +75,7 @@ def get_result(
             raise invalid([{"field": "array", "message": f"one of {sorted(item.arrays)}"}]) from None
         return Response(data, media_type=media,
                         headers={"Content-Disposition": f'attachment; filename="{run.id[:8]}-{filename}"'})
-    return Response(export.item_to_uff(item), media_type="text/plain",
+    return Response(export.item_to_uff(item, damping), media_type="text/plain",
                     headers={"Content-Disposition": f'attachment; filename="{base}.uff"'})
 
 

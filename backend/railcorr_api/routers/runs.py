@@ -24,7 +24,7 @@ def submit_run(body: schemas.RunCreate, user: UserDep, session: SessionDep, rt: 
     if study.kind == "sweep":
         raise invalid([{"field": "kind", "message": "a sweep is submitted with POST /api/sweeps"}])
     run, needs = service.create_run(session, user.team_id, study, study_id=body.study_id, tags=body.tags,
-                                    notes=body.notes, fresh=body.fresh, dedupe=True)
+                                    notes=body.notes, fresh=body.fresh, dedupe=True, owner=user.name)
     session.commit()
     in_flight = not needs and not run.cached
     if needs:
@@ -46,10 +46,12 @@ def list_runs(
     sweep_id: str | None = Query(None, max_length=ID_MAX, description="Runs of this sweep."),
     created_after: datetime | None = Query(None, description="Submitted at or after, ISO 8601."),
     created_before: datetime | None = Query(None, description="Submitted at or before, ISO 8601."),
-    param: list[str] | None = Query(None, max_length=20, description="PATH=VALUE on the validated spec, e.g. model.constraint=3 or speed_kmh=140; repeatable (all must match, at most 20)."),
+    param: list[str] | None = Query(None, max_length=20, description="PATH=VALUE on the validated spec, e.g. model.constraint=3 or speed_kmh=140, or a range PATH>VALUE (also >=, <, <=; != excludes), e.g. speed_kmh>100; repeatable (all must match, at most 20)."),
     q: str | None = Query(None, max_length=200, description="Text contained in the notes or a tag (case-insensitive; % and _ match themselves)."),
     limit: int = Query(50, ge=1, le=500, description="Page size (1 to 500)."),
     offset: int = Query(0, ge=0, le=OFFSET_MAX, description=f"Runs skipped before the page (0 to {OFFSET_MAX})."),
+    sort: str | None = Query(None, max_length=40, description="Order: one of " + ", ".join(service.RUN_SORT_KEYS)
+                             + "; a leading - for descending (default -created_at)."),
 ) -> dict[str, Any]:
     if status:
         wrong = [s for s in (p.strip() for p in status.split(",")) if s and s not in RUN_STATUSES]
@@ -58,11 +60,13 @@ def list_runs(
     for p in param or []:
         if len(p) > 400:
             raise invalid([{"field": "param", "message": "each PATH=VALUE has at most 400 characters"}])
+    if sort and sort.lstrip("-") not in service.RUN_SORT_KEYS:
+        raise invalid([{"field": "sort", "message": f"one of {', '.join(service.RUN_SORT_KEYS)}, optionally with a leading -"}])
     try:
         rows, total = service.list_runs(
             session, user.team_id, kind=kind, status=status, tag=tag, study_id=study_id, sweep_id=sweep_id,
             created_after=created_after, created_before=created_before, params=param, q=q, limit=limit,
-            offset=offset,
+            offset=offset, sort=sort,
         )
     except ValueError as exc:
         raise invalid([{"field": "param", "message": str(exc)}]) from None

@@ -21,7 +21,8 @@ def submit_sweep(body: schemas.SweepCreate, user: UserDep, session: SessionDep, 
     study = parse_spec(body.spec)
     if study.kind != "sweep":
         raise invalid([{"field": "kind", "message": "must be 'sweep' (single studies go to POST /api/runs)"}])
-    sweep, runs = service.create_sweep(session, user.team_id, study, study_id=body.study_id, tags=body.tags)
+    sweep, runs = service.create_sweep(session, user.team_id, study, study_id=body.study_id, tags=body.tags,
+                                       owner=user.name)
     session.commit()
     for run, needs in runs:
         if needs:
