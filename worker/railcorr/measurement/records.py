@@ -158,7 +158,7 @@ def assemble(records: Iterable[ChannelRecord], sources: list[str] | None = None)
         if abs(rec.sample_interval_s - dt0) > RATE_RTOL * dt0:
             raise MeasurementError(
                 rec.where, "sample rate",
-                f"{1.0 / rec.sample_interval_s:.6g} Hz differs from {1.0 / dt0:.6g} Hz of {records[0].where}; "
+                f"{nominal_rate_hz(rec.sample_interval_s):.6g} Hz differs from {nominal_rate_hz(dt0):.6g} Hz of {records[0].where}; "
                 "all channels of a test need one sample rate",
             )
     # Impact numbers.
