@@ -55,6 +55,9 @@ from ..track_layout import FINE_MARGIN_M, POSITION_SPACING_M, layout  # noqa: F4
 #: i.e. a rail seat (pad) about 0.15-0.18 m long, typical of concrete-sleeper
 #: pads (e.g. 148-180 mm); the paper gives no dimension.
 COLUMN_SPACING_M = 0.07
+#: Length of a rail seat over which ``seat="distributed"`` spreads the support, m:
+#: the span of the three columns (the same length type III holds rigidly).
+SEAT_LENGTH_M = 2 * COLUMN_SPACING_M
 #: Lateral positions of the 4 rows across the 140 mm foot, m (centres of four
 #: equal strips).
 ROW_Y_M = np.array([-0.0525, -0.0175, 0.0175, 0.0525])
@@ -70,6 +73,32 @@ SLEEPER_DEPTH_M = 0.2
 
 TYPE_I = CustomLongitudinalConstraint(stiffness_n_per_m=1.5e3, damping_ns_per_m=0.0)
 TYPE_II = CustomLongitudinalConstraint(stiffness_n_per_m=125e6, damping_ns_per_m=5e3)
+
+
+def _distributed_seat(x: np.ndarray, rail: np.ndarray, sleepers: np.ndarray):
+    """Rail nodes on each seat and their trapezoidal weights (summing to 1 per seat).
+
+    The seat spans ``SEAT_LENGTH_M`` centred on the sleeper (clipped to the
+    rail); its edges are mesh nodes (the column positions). Returns the nodes,
+    their weights and the index of their sleeper.
+    """
+    nodes, weights, owner = [], [], []
+    for k, xs in enumerate(sleepers):
+        lo = max(xs - 0.5 * SEAT_LENGTH_M, x[0])
+        hi = min(xs + 0.5 * SEAT_LENGTH_M, x[-1])
+        idx = np.nonzero((x >= lo - 1e-9) & (x <= hi + 1e-9))[0]
+        if idx.size == 1:
+            w = np.ones(1)
+        else:
+            seg = np.diff(x[idx])
+            w = np.zeros(idx.size)
+            w[:-1] += 0.5 * seg
+            w[1:] += 0.5 * seg
+            w /= w.sum()
+        nodes.append(rail[idx])
+        weights.append(w)
+        owner.append(np.full(idx.size, k))
+    return np.concatenate(nodes), np.concatenate(weights), np.concatenate(owner)
 
 
 def build_track(spec: TrackModel) -> FEModel:
@@ -103,11 +132,27 @@ def build_track(spec: TrackModel) -> FEModel:
     s.add_rigid_bodies(sl_nodes, spec.sleeper_mass_kg, (0.0, pitch_inertia, 0.0))
     s.fix(sl_nodes, [0, 1, 3, 5])  # sleeper keeps w and theta_y
 
-    # Vertical pad: 12 spring-dampers per fastening, rail foot point -> sleeper top point.
-    na = np.repeat(col_nodes.ravel(), ROW_Y_M.size)
-    ys = np.tile(ROW_Y_M, col_nodes.size)
-    nb = np.repeat(np.repeat(sl_nodes, 3), ROW_Y_M.size)
-    dx_sleeper = np.repeat((columns - sleepers[:, None]).ravel(), ROW_Y_M.size)
+    # Support points of a seat and the share of the seat's support each
+    # carries: the 3 columns (1/3 each), or every rail node on the seat with
+    # the trapezoidal weights of a uniform support over SEAT_LENGTH_M (the
+    # consistent nodal loads of a uniform line load under linear
+    # interpolation), so that no 70 mm comb of point supports remains.
+    seat = getattr(spec, "seat", "points")
+    if seat == "distributed":
+        seat_nodes, seat_weights, seat_sleeper = _distributed_seat(x, rail, sleepers)
+    else:
+        seat_nodes = col_nodes.ravel()
+        seat_weights = np.full(seat_nodes.size, 1.0 / 3.0)
+        seat_sleeper = np.repeat(np.arange(nsl), 3)
+    seat_dx = np.asarray(s.node_xyz)[seat_nodes, 0] - sleepers[seat_sleeper]
+
+    # Vertical pad: per support point 4 spring-dampers across the foot (the
+    # rows also give the roll stiffness), rail foot point -> sleeper top point.
+    na = np.repeat(seat_nodes, ROW_Y_M.size)
+    ys = np.tile(ROW_Y_M, seat_nodes.size)
+    nb = np.repeat(sl_nodes[seat_sleeper], ROW_Y_M.size)
+    dx_sleeper = np.repeat(seat_dx, ROW_Y_M.size)
+    share = np.repeat(seat_weights, ROW_Y_M.size) / ROW_Y_M.size
     per_point = 1.0 / (3 * ROW_Y_M.size)
     s.add_springs(
         na,
@@ -115,8 +160,8 @@ def build_track(spec: TrackModel) -> FEModel:
         nb,
         np.column_stack([dx_sleeper, ys, np.zeros_like(ys)]),
         2,
-        spec.pad_vertical_stiffness_n_per_m * per_point,
-        spec.pad_vertical_damping_ns_per_m * per_point,
+        spec.pad_vertical_stiffness_n_per_m * share,
+        spec.pad_vertical_damping_ns_per_m * share,
     )
     # Ballast: two vertical spring-dampers per sleeper to ground.
     lever = np.array([-BALLAST_LEVER_M, BALLAST_LEVER_M])
@@ -129,8 +174,9 @@ def build_track(spec: TrackModel) -> FEModel:
         spec.ballast_stiffness_n_per_m / 2,
         spec.ballast_damping_ns_per_m / 2,
     )
-    # Lateral: rigid at every column, foot centre, to ground.
-    s.add_springs(col_nodes.ravel(), (0.0, 0.0, foot), -1, np.zeros(3), 1, RIGID_PENALTY_N_PER_M)
+    # Lateral: "rigid" (3 penalty springs per seat), foot centre, to ground,
+    # at the columns or spread over the seat.
+    s.add_springs(seat_nodes, (0.0, 0.0, foot), -1, np.zeros(3), 1, 3.0 * RIGID_PENALTY_N_PER_M * seat_weights)
 
     # Longitudinal constraint.
     lon = spec.longitudinal
@@ -150,16 +196,17 @@ def build_track(spec: TrackModel) -> FEModel:
         lon_desc = dict(kind=lon, rigid_nodes_per_seat=float(inside.sum() / nsl), penalty_n_per_m=RIGID_PENALTY_N_PER_M)
     else:
         custom = {"type-I": TYPE_I, "type-II": TYPE_II}.get(lon, lon) if isinstance(lon, str) else lon
-        nodes = np.repeat(col_nodes.ravel(), ROW_Y_M.size)
-        ys = np.tile(ROW_Y_M, col_nodes.size)
+        # an elastic longitudinal support acts over the whole seat like the pad
+        nodes = np.repeat(seat_nodes, ROW_Y_M.size)
+        ys = np.tile(ROW_Y_M, seat_nodes.size)
         s.add_springs(
             nodes,
             np.column_stack([np.zeros_like(ys), ys, np.full_like(ys, foot)]),
             -1,
             np.zeros(3),
             0,
-            custom.stiffness_n_per_m * per_point,
-            custom.damping_ns_per_m * per_point,
+            custom.stiffness_n_per_m * share,
+            custom.damping_ns_per_m * share,
         )
         lon_desc = dict(
             kind=lon if isinstance(lon, str) else "custom",
@@ -173,6 +220,8 @@ def build_track(spec: TrackModel) -> FEModel:
         sleeper_count=int(nsl),
         sleepers_m=[float(v) for v in sleepers],
         fastening_column_spacing_m=COLUMN_SPACING_M,
+        seat=dict(kind=seat, length_m=SEAT_LENGTH_M if seat == "distributed" else 2 * COLUMN_SPACING_M,
+                  support_points=int(seat_nodes.size / nsl)),
         fastening_rows_y_m=[float(v) for v in ROW_Y_M],
         position_spacing_m=float(lay["position_spacing_m"]),
         longitudinal=lon_desc,
