@@ -5,14 +5,8 @@
 // deep link of this browser is signed in, the page's scripts never hold the
 // token afterwards, and downloads and event streams (same origin) carry the
 // cookie without a token in any URL.
-//
-// Until a server offers /api/session (older deployments answer 404), the
-// token is kept for this tab only (sessionStorage) and sent as a Bearer
-// header, and in the URL of what cannot send headers. This fallback goes
-// once every deployment has the session routes.
-
-const TOKEN_KEY = "railcorr.token";
-let legacyToken = sessionStorage.getItem(TOKEN_KEY); // only for a server without /api/session
+// The token itself is sent once, in the body of POST /api/session, and then
+// forgotten: it is never stored by the page nor put in a URL.
 
 export class ApiError extends Error {
   /** status: HTTP status; detail: the server's "detail" (string or list of {field, message}). */
@@ -30,7 +24,7 @@ export function setUnauthorizedHandler(fn) {
   onUnauthorized = fn;
 }
 
-async function request(path, { method = "GET", body, query, token, raw = false } = {}) {
+async function request(path, { method = "GET", body, query, raw = false, quiet = false } = {}) {
   const url = new URL(`/api${path}`, location.origin);
   if (query) {
     for (const [key, value] of Object.entries(query)) {
@@ -39,8 +33,6 @@ async function request(path, { method = "GET", body, query, token, raw = false }
     }
   }
   const headers = { Accept: raw ? "*/*" : "application/json" };
-  const bearer = token ?? legacyToken;
-  if (bearer) headers.Authorization = `Bearer ${bearer}`;
   if (body !== undefined) headers["Content-Type"] = "application/json";
   let response;
   try {
@@ -60,7 +52,7 @@ async function request(path, { method = "GET", body, query, token, raw = false }
   }
   if (!response.ok) {
     const detail = data && typeof data === "object" && "detail" in data ? data.detail : data || response.statusText;
-    if (response.status === 401 && token === undefined && !path.startsWith("/session")) onUnauthorized(detail);
+    if (response.status === 401 && !quiet) onUnauthorized(detail);
     throw new ApiError(response.status, detail);
   }
   return data;
@@ -78,40 +70,23 @@ export function apiRaw(path, options = {}) {
 
 /** Sign in with an API token: {user, team}. Throws ApiError (401: wrong token). */
 export async function signIn(token) {
-  try {
-    return await request("/session", { method: "POST", body: { token }, token: "" });
-  } catch (err) {
-    if (err.status !== 404 && err.status !== 405) throw err;
-    const me = await request("/me", { token });
-    legacyToken = token;
-    sessionStorage.setItem(TOKEN_KEY, token);
-    return me;
-  }
+  return request("/session", { method: "POST", body: { token }, quiet: true });
 }
 
 /** The signed-in user ({user, team}) or null. */
 export async function currentSession() {
   try {
-    return await request("/session", { token: legacyToken || "" });
+    return await request("/session", { quiet: true });
   } catch (err) {
     if (err.status === 401) return null;
-    if (err.status === 404 || err.status === 405) {
-      if (!legacyToken) return null;
-      try {
-        return await request("/me");
-      } catch {
-        return null;
-      }
-    }
     throw err;
   }
 }
 
 export async function signOut() {
-  legacyToken = null;
-  sessionStorage.removeItem(TOKEN_KEY); // left by older versions of this page
+  sessionStorage.removeItem("railcorr.token"); // left by versions of this page before the session cookie
   try {
-    await request("/session", { method: "DELETE", token: "" });
+    await request("/session", { method: "DELETE", quiet: true });
   } catch {
     /* already signed out */
   }
@@ -121,7 +96,6 @@ export async function signOut() {
 export function apiUrl(path, query = {}) {
   const url = new URL(`/api${path}`, location.origin);
   for (const [key, value] of Object.entries(query)) if (value !== undefined && value !== null) url.searchParams.set(key, value);
-  if (legacyToken) url.searchParams.set("token", legacyToken); // old servers only: see the top of this file
   return url.pathname + url.search;
 }
 
