@@ -32,6 +32,11 @@ async def _send_json(send, status: int, body: dict) -> None:
     await send({"type": "http.response.body", "body": data})
 
 
+#: Paths that take larger bodies than ``max_body_bytes`` (file uploads), bytes;
+#: filled by the routers that need it (routers/measurements.py).
+BODY_LIMITS_BY_PATH: dict[str, int] = {}
+
+
 class GuardMiddleware:
     """Refuses, before any route or authentication runs:
 
@@ -50,6 +55,7 @@ class GuardMiddleware:
         if scope["type"] != "http":
             return await self.app(scope, receive, send)
         path = scope.get("path", "")
+        limit = BODY_LIMITS_BY_PATH.get(path, self.limit)
         csp = DOCS_CSP if path in DOCS_PATHS else CSP
 
         async def send_with_headers(message):
@@ -80,8 +86,8 @@ class GuardMiddleware:
                 size = int(declared)
             except ValueError:
                 size = -1
-            if size < 0 or size > self.limit:
-                return await _send_json(send_with_headers, 413, {"detail": f"request body over {self.limit} bytes"})
+            if size < 0 or size > limit:
+                return await _send_json(send_with_headers, 413, {"detail": f"request body over {limit} bytes"})
 
         started = False
         refused = False
@@ -94,13 +100,13 @@ class GuardMiddleware:
             message = await receive()
             if message["type"] == "http.request":
                 received += len(message.get("body", b""))
-                if received > self.limit:
+                if received > limit:
                     # Answer 413 now and tell the app the client is gone; the
                     # rest of the body is never read.
                     refused = True
                     if not started:
                         started = True
-                        await _send_json(send_with_headers, 413, {"detail": f"request body over {self.limit} bytes"})
+                        await _send_json(send_with_headers, 413, {"detail": f"request body over {limit} bytes"})
                     return {"type": "http.disconnect"}
             return message
 

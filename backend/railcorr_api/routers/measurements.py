@@ -1,0 +1,141 @@
+"""Measured hammer tests: ``POST /api/measurements`` (multipart upload).
+
+The files (UFF 58 time records, CSV with a unit in every column header, or
+``.npz``; several files make one test) are streamed to temporary files with
+a size limit, read and processed in this process by the solver library's
+measurement code (numpy, scipy and pyuff only, no numba), and stored as a run
+of kind ``measurement`` with the items of a simulated hammer test, so every
+plot, overlay and export works on it. The run goes queued -> running ->
+succeeded inside one transaction, through the service layer's own state
+machine (``create_run``, ``claim_run``, ``finish_run``); a bad file is a 422
+naming the record and the field, and nothing is written.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+import shutil
+import tempfile
+import time
+from pathlib import Path
+from typing import Any
+
+from fastapi import APIRouter, File, Form, HTTPException, Request, UploadFile
+from pydantic import ValidationError
+
+from railcorr.measurement.records import MeasurementError
+from railcorr.schema import MeasurementStudy, format_validation_error
+
+from .. import schemas, service
+from ..deps import SessionDep, UserDep
+from ..middleware import BODY_LIMITS_BY_PATH
+from .common import ERRORS, INVALID, invalid
+
+router = APIRouter(tags=["measurements"])
+
+#: Largest upload, all files together, bytes (a paper-rig test at 51.2 kHz,
+#: 5 impacts, 31 channels is about 50 MB of ASCII UFF).
+MAX_UPLOAD_BYTES = 256 * 1024 * 1024
+#: Most files in one test.
+MAX_FILES = 100
+CHUNK_BYTES = 1 << 20
+#: The whole multipart body: the files plus the form fields and boundaries.
+BODY_LIMITS_BY_PATH["/api/measurements"] = MAX_UPLOAD_BYTES + 1_000_000
+ALLOWED_SUFFIXES = {".uff", ".unv", ".csv", ".npz"}
+
+
+def _safe_name(name: str | None, index: int) -> str:
+    base = Path(name or f"file{index + 1}").name
+    base = re.sub(r"[^A-Za-z0-9._-]", "_", base)[:120] or f"file{index + 1}"
+    return base
+
+
+@router.post(
+    "/api/measurements", status_code=201, response_model=schemas.RunOut,
+    responses={**ERRORS, **INVALID, 413: {"model": schemas.MessageBody, "description": "Upload too large."}},
+    summary="Upload a measured hammer test and store it as a run of kind 'measurement'",
+)
+def upload_measurement(
+    request: Request,
+    user: UserDep,
+    session: SessionDep,
+    files: list[UploadFile] = File(description="The test's files: .uff/.unv (UFF 58 time records), .csv (a unit in every header), .npz."),
+    name: str | None = Form(None, max_length=200, description="Name of the test."),
+    spec: str | None = Form(None, max_length=100_000, description="JSON: a measurement study without 'files' "
+                            "(model, mapping, windows, checks), or just a model ({'preset': 'paper-rig', ...})."),
+    tags: str | None = Form(None, max_length=2000, description="Comma-separated tags."),
+    notes: str | None = Form(None, max_length=10_000, description="Free text."),
+) -> dict[str, Any]:
+    length = request.headers.get("content-length")
+    if length is not None and length.isdigit() and int(length) > MAX_UPLOAD_BYTES + 1_000_000:
+        raise HTTPException(413, f"upload larger than {MAX_UPLOAD_BYTES // (1024 * 1024)} MiB")
+    if not files:
+        raise invalid([{"field": "files", "message": "at least one file is needed"}])
+    if len(files) > MAX_FILES:
+        raise invalid([{"field": "files", "message": f"at most {MAX_FILES} files (got {len(files)})"}])
+    options: dict[str, Any] = {}
+    if spec:
+        try:
+            data = json.loads(spec)
+        except json.JSONDecodeError as exc:
+            raise invalid([{"field": "spec", "message": f"not JSON: {exc}"}]) from None
+        if not isinstance(data, dict):
+            raise invalid([{"field": "spec", "message": "must be a JSON object"}])
+        if data.get("kind") == "measurement" or "files" in data or "mapping" in data:
+            options = {k: v for k, v in data.items() if k != "files"}
+        else:
+            options = {"model": data}
+    names = [_safe_name(f.filename, i) for i, f in enumerate(files)]
+    if len(set(names)) != len(names):
+        raise invalid([{"field": "files", "message": "two files have the same name"}])
+    for i, n in enumerate(names):
+        if Path(n).suffix.lower() not in ALLOWED_SUFFIXES:
+            raise invalid([{"field": f"files.{i}", "message": f"{n}: allowed types .uff, .unv, .csv, .npz"}])
+    options.update(kind="measurement", files=names)
+    if name:
+        options["name"] = name
+    try:
+        study = MeasurementStudy.model_validate(options)
+    except ValidationError as exc:
+        raise invalid(format_validation_error(exc)) from None
+
+    folder = tempfile.mkdtemp(prefix="railcorr-upload-")
+    try:
+        total = 0
+        paths = []
+        for upload, n in zip(files, names):
+            path = Path(folder) / n
+            with open(path, "wb") as out:
+                while True:
+                    chunk = upload.file.read(CHUNK_BYTES)
+                    if not chunk:
+                        break
+                    total += len(chunk)
+                    if total > MAX_UPLOAD_BYTES:
+                        raise HTTPException(413, f"upload larger than {MAX_UPLOAD_BYTES // (1024 * 1024)} MiB")
+                    out.write(chunk)
+            paths.append(str(path))
+        from railcorr.studies import run_study
+
+        local = study.model_copy(update={"files": paths})
+        started = time.perf_counter()
+        try:
+            result = run_study(local)
+        except MeasurementError as exc:
+            raise invalid([{"field": f"{exc.where}: {exc.field}", "message": exc.message}]) from None
+        except ValueError as exc:
+            raise invalid([{"field": "(files)", "message": str(exc)}]) from None
+        elapsed = time.perf_counter() - started
+    finally:
+        shutil.rmtree(folder, ignore_errors=True)
+
+    tag_list = [t.strip() for t in (tags or "").split(",") if t.strip()]
+    # fresh: two uploads with the same file names are different tests.
+    run, _ = service.create_run(session, user.team_id, study, tags=tag_list, notes=notes or "", fresh=True,
+                                owner=getattr(user, "name", None))
+    service.claim_run(session, run.id, run.attempts, worker="api upload")
+    service.finish_run(session, run.id, run.attempts, status=service.S, result=result, elapsed_s=round(elapsed, 3))
+    session.flush()
+    session.refresh(run)
+    return service.run_to_dict(run)
