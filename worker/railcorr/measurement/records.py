@@ -216,9 +216,14 @@ def assemble(records: Iterable[ChannelRecord], sources: list[str] | None = None)
         for rec in group:
             if rec.samples.size != n:
                 raise MeasurementError(rec.where, "samples", f"{rec.samples.size} samples, the first record has {n}")
+        # Each record is released once copied: the output arrays' pages are
+        # touched as the records' are freed, so the resident memory stays
+        # near one copy of the samples.
         force[i] = fr.samples
+        fr.samples = np.empty(0)
         for j, k in enumerate(resp_keys):
             acc[i, j] = rows[k].samples
+            rows[k].samples = np.empty(0)
         impact_sources.append(fr.where)
     del force_ch
     return TimeRecords(
