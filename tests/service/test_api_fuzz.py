@@ -1,0 +1,31 @@
+"""Schemathesis over the OpenAPI document, on both deployments: no input gives a 5xx.
+
+A fixed small budget (max examples per operation, fixed seed) so that it
+fits CI; the event streams are left out (they stream until the client goes).
+NUL bytes are generated on purpose (``--generation-allow-x00``): they were
+the PostgreSQL 500s of issue 10.
+"""
+
+from __future__ import annotations
+
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+VENV_BIN = Path(sys.executable).parent
+
+
+def test_schemathesis_finds_no_server_error(service, tmp_path):
+    cmd = [str(VENV_BIN / "schemathesis"), "run", f"{service.base_url}/openapi.json",
+           "--checks", "not_a_server_error", "--max-examples", "5", "--seed", "10",
+           "--phases", "examples,coverage,fuzzing", "--generation-allow-x00", "true",
+           "--exclude-path-regex", "events$", "--request-timeout", "20", "--workers", "2",
+           "--max-time", "25", "-H", f"Authorization: Bearer {service.token}",
+           "--report", "junit", "--report-dir", str(tmp_path), "--no-color"]
+    out = subprocess.run(cmd, capture_output=True, text=True, timeout=240)
+    tail = (out.stdout + out.stderr)[-4000:]
+    assert out.returncode == 0, tail
+    m = re.search(r"(\d+) generated, (\d+) passed", out.stdout)
+    assert m and m.group(1) == m.group(2) and int(m.group(1)) >= 200, tail
+    print(f"[{service.backend}] schemathesis: {m.group(1)} cases, {m.group(2)} passed (no 5xx)")
