@@ -12,6 +12,7 @@ from _meas_common import RIG_MODEL
 
 @pytest.fixture()
 def client(tmp_path):
+    """The real app on a temporary SQLite archive; ``client.url`` is its database URL."""
     from fastapi.testclient import TestClient
 
     from railcorr_api import db
@@ -25,6 +26,9 @@ def client(tmp_path):
         with db.session_scope(settings.effective_database_url) as s:
             token = create_token(s, "team-a", "alice")
         c.headers["Authorization"] = f"Bearer {token}"
+        c.url = settings.effective_database_url
+        with db.session_scope(c.url) as s:
+            c.other_token = create_token(s, "team-b", "bob")
         yield c
     db.dispose(settings.effective_database_url)
 
@@ -61,3 +65,31 @@ def test_bad_upload_is_422_and_writes_nothing(client, tmp_path):
     assert client.get("/api/runs").json()["total"] == before
     r = client.post("/api/measurements", files=[("files", ("x.txt", b"hello", "text/plain"))])
     assert r.status_code == 422 and r.json()["detail"][0]["field"] == "files.0"
+
+
+def test_fit_against_an_archived_measurement(client, simulated_test):
+    """A fit with ``measurement.run_id``: the worker's loader reads the run's frf item from the archive."""
+    from railcorr.schema import parse_study
+    from railcorr.studies import run_study
+    from railcorr_worker.tasks import _use_archive_for_fits
+
+    with open(simulated_test["uff"], "rb") as fh:
+        measured = client.post("/api/measurements", files=[("files", ("t.uff", fh, "application/octet-stream"))],
+                               data={"spec": json.dumps(RIG_MODEL)}).json()
+    model = json.loads(json.dumps(RIG_MODEL))
+    model["custom_constraint"]["longitudinal_stiffness_n_per_m"] = 3.3e7  # 10 % off: this checks the wiring
+    spec = {"kind": "fit", "measurement": {"run_id": measured["id"]}, "model": model, "band_hz": [300.0, 2500.0],
+            "parameters": [{"path": "model.custom_constraint.longitudinal_stiffness_n_per_m", "bounds": [1e6, 1e9]}]}
+    r = client.post("/api/runs", json={"spec": spec})
+    assert r.status_code == 202, r.text
+    _use_archive_for_fits(client.url, r.json()["id"])
+    summary = run_study(parse_study(spec)).summary
+    assert summary["parameters"][0]["value"] == pytest.approx(3.0e7, rel=0.02)
+
+    # another team's fit cannot read this team's measurement
+    r = client.post("/api/runs", json={"spec": spec}, headers={"Authorization": f"Bearer {client.other_token}"})
+    _use_archive_for_fits(client.url, r.json()["id"])
+    from railcorr_api.service import NotFound
+
+    with pytest.raises(NotFound, match=measured["id"]):
+        run_study(parse_study(spec))

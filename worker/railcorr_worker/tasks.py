@@ -81,6 +81,22 @@ class _RunState:
                 log.exception("heartbeat of run %s failed", self.run_id)
 
 
+def _use_archive_for_fits(url: str, fit_run_id: str) -> None:
+    """A fit's ``measurement.run_id``: the ``frf`` item of that run, of the fit's own team (issue 12)."""
+    from railcorr.studies.fit import set_run_loader
+
+    def load(run_id: str):
+        with db.session_scope(url, read_only=True) as s:
+            team_id = s.scalar(select(Run.team_id).where(Run.id == fit_run_id))
+            run = service.get_run(s, team_id, run_id)
+            if run.kind != "measurement" or run.status != RunStatus.succeeded.value:
+                raise ValueError(f"measurement.run_id: run {run_id} is a {run.status} {run.kind} run, "
+                                 "not a succeeded measurement")
+            return service.load_item(s, run, "frf")
+
+    set_run_loader(load)
+
+
 @app.task(name=RUN_TASK, acks_late=True)
 def run_task(run_id: str, attempt: int) -> str:
     """Run attempt ``attempt`` of run ``run_id``; returns the final status (or ``skipped``)."""
@@ -107,6 +123,8 @@ def run_task(run_id: str, attempt: int) -> str:
 
         try:
             study = parse_study(spec)
+            if study.kind == "fit":
+                _use_archive_for_fits(url, run_id)
             result = _runner()(study, progress=state.progress, should_stop=state.should_stop)
             status = RunStatus.succeeded.value
         except StudyCancelled:
