@@ -148,11 +148,12 @@ def display_json(item: ResultItem, max_points: int | None = None, rows: list[int
     arrays = dict(item.arrays)
     meta = dict(item.meta)
     if item.type == "frf" and rows is not None:
+        count = min((np.shape(a)[0] for a in arrays.values() if np.ndim(a) == 2), default=0)
+        sent = sorted(set(r for r in rows if 0 <= r < count))
         for name, arr in list(arrays.items()):
-            a = np.asarray(arr)
-            if a.ndim == 2:
-                arrays[name] = a[sorted(set(r for r in rows if 0 <= r < a.shape[0]))]
-        meta["rows_sent"] = sorted(set(r for r in rows if 0 <= r < max((np.shape(a)[0] for a in arrays.values() if np.ndim(a) == 2), default=0)))
+            if np.ndim(arr) == 2:
+                arrays[name] = np.asarray(arr)[sent]
+        meta["rows_sent"] = sent
     axis = meta.get("axis") if meta.get("axis") in arrays else None
     if max_points and axis is not None and np.ndim(arrays[axis]) == 1 and arrays[axis].shape[0] > max_points:
         n = arrays[axis].shape[0]

@@ -21,6 +21,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from railcorr_api import export
+
+from railcorr.results import ResultItem
+
 pd = pytest.importorskip("pandas")
 pyuff = pytest.importorskip("pyuff")
 
@@ -120,3 +124,28 @@ def test_cli_out_formats_writes_the_same_files(tmp_path):
     bad = subprocess.run([str(railcorr), "run", str(study), "--out", str(out), "--formats", "csv,pdf"],
                          capture_output=True, text=True, env=env, timeout=60)
     assert bad.returncode == 2 and "--formats: pdf not allowed" in bad.stderr
+
+
+def test_display_form_sends_the_rows_asked_for_and_thins_long_axes():
+    """view=display (issue 11): FRF rows on demand, a min/max envelope of long axes, 7 digits."""
+    rows = [{"position": 1, "direction": "x"}, {"position": 4, "direction": "z"}]
+    f = np.linspace(0.0, 500.0, 51)
+    rec = np.vstack([1e-8 / (1 + 1j * f / 100.0), 2e-9 * np.exp(-1j * f / 50.0)])
+    item = ResultItem("frf", "frf", {"frequency_hz": f, "receptance_m_per_n": rec},
+                      {"axis": "frequency_hz", "rows": rows, "reference": {"position": 1, "direction": "x"}})
+    assert export.parse_rows(item, "reference") == [0]
+    one = export.display_json(item, rows=export.parse_rows(item, "1"))
+    assert one["meta"]["rows_sent"] == [1]
+    re_ = np.asarray(one["arrays"]["receptance_m_per_n"]["re"])
+    assert re_.shape == (1, item.arrays["frequency_hz"].size)
+    np.testing.assert_allclose(re_[0], item.arrays["receptance_m_per_n"][1].real, rtol=1e-6)  # 7 significant digits
+    with pytest.raises(ValueError):
+        export.parse_rows(item, "99")
+    t = np.arange(20000) / 1e4
+    y = np.sin(2 * np.pi * 3 * t)
+    y[12345] = 5.0  # a spike the envelope must keep
+    sig = ResultItem("s", "signals", {"time_s": t, "force_n": y}, {"axis": "time_s"})
+    thin = export.display_json(sig, max_points=600)
+    assert thin["meta"]["decimated_from"] == 20000
+    assert len(thin["arrays"]["time_s"]) <= 620
+    assert max(thin["arrays"]["force_n"]) == 5.0
