@@ -216,3 +216,28 @@ def test_energy_balance_with_the_transient_contact_and_the_paper_start(beam_trac
     fx = r["longitudinal_force_n"]
     assert abs(fx[0]) < 0.01 * fx[-1]
     assert fx[-2000:].mean() == pytest.approx(0.15 * vehicle.static_wheel_load_n, rel=0.1)
+
+
+def test_time_step_convergence_with_the_transient_contact(beam_track, contact):
+    # The non-steady contact holds its flexibility at the operating point's
+    # value: a flexibility following the instantaneous creepage ratio made
+    # the step's force jump (step-to-step chatter of ~1 kN whose band RMS
+    # depended on dt by tens of per cent). Here the band-passed Fx RMS of a
+    # paper-start run converges like the steady contact's (first order):
+    # 2 us within 0.5 % of 1 us, and once the torque step's rise is over
+    # (after 0.15 m) the force changes smoothly from step to step (below 20 N
+    # per 2 us step; the chatter was ~1000 N).
+    from railcorr.post.corrugation import bandpass, resample_uniform
+
+    _, red = beam_track
+    vehicle = vehicle_parameters(Vehicle(), 0.15)
+    rms = []
+    for dt in (2e-6, 1e-6):
+        r = simulate(red, vehicle, contact, SPEED, 1.8, 0.3, dt, start="paper", tangential_contact="fastsim-transient")
+        x = r["x_m"] - 1.8
+        xs, fx = resample_uniform(x, r["longitudinal_force_n"], 0.5e-3, 0.0, 0.28)
+        bp = bandpass(fx, 0.5e-3)[xs >= 0.1]
+        rms.append(float(np.sqrt(np.mean(bp**2))))
+        if dt == 2e-6:
+            assert np.abs(np.diff(r["longitudinal_force_n"][x > 0.15])).max() < 20.0
+    assert rms[0] == pytest.approx(rms[1], rel=5e-3)

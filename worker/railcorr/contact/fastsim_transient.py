@@ -35,7 +35,8 @@ interpolation, no numerical diffusion) and leave at the trailing edge, where
 the elastic energy they still hold, ``|u|^2 / (2 L)``, is released by slip
 (as in steady FASTSIM's ``release``). A point that entered during the step
 travels only from the leading edge. The pressure is Kalker's parabolic one
-at the points, scaled so that it sums to N. Under constant creepage and load
+at the points, scaled with each strip's exact integral so that it
+integrates to N (the sum over the points would jump as points come and go). Under constant creepage and load
 this is steady FASTSIM with the cells replaced by the points (the steady
 force is reached within 1 % after the patch has been renewed once, tested);
 after a creepage step the force builds up over about one patch length
@@ -78,7 +79,8 @@ def _empty(ux, klo, khi, klo_new, khi_new, dep_lo, dwork):
 
 @numba.njit(cache=True)
 def transient_fastsim_kernel(xc, travel_m, dt, a_m, b_m, normal_n, mu, xi, eta, phi_per_m, g_pa, c11, c22, c23,
-                             x_ref, dmat, ux, uy, klo, khi, ux_new, uy_new, klo_new, khi_new, dep_lo, dwork):
+                             x_ref, dmat, ux, uy, klo, khi, ux_new, uy_new, klo_new, khi_new, dep_lo, dwork,
+                             flex_per_a):
     """One step of the non-steady simplified theory (module docstring); nothing is committed.
 
     ``xc`` (m) is the patch centre on the rail after the step, ``travel_m``
@@ -90,6 +92,15 @@ def transient_fastsim_kernel(xc, travel_m, dt, a_m, b_m, normal_n, mu, xi, eta, 
     ``dep_lo[j] .. khi_new[j]`` (those that left the patch in this step
     included: their released energy). Returns ``(Fx, Fy, frictional_power_w)``
     with the forces on the wheel (N).
+
+    ``flex_per_a`` (1/Pa) > 0 fixes the flexibility at ``L = flex_per_a * a``
+    (:func:`flexibility_per_semi_axis` of the run's operating point); 0 takes
+    Kalker's creepage-weighted L of the current creepages, as steady FASTSIM.
+    In the non-steady theory the state is the displacement u and p = u / L,
+    so an L that follows the instantaneous creepage ratio would change every
+    traction in the patch at once whenever the creepage passes through the
+    spin's share (up to the 20 % between L1 and L3) and make the step's
+    force jump: held fixed, L is the patch's elastic property it stands for.
     """
     ny, nbuf = ux.shape
     if normal_n <= 0.0 or a_m <= 0.0 or b_m <= 0.0:
@@ -102,31 +113,33 @@ def transient_fastsim_kernel(xc, travel_m, dt, a_m, b_m, normal_n, mu, xi, eta, 
     l2 = 8.0 * a_m / (3.0 * g_pa * c22)
     l3 = math.pi * a_m * math.sqrt(a_m / b_m) / (4.0 * g_pa * c23)
     norm = math.sqrt(xi * xi + eta * eta + (c * phi_per_m) ** 2)
-    if norm > 0.0:
+    if flex_per_a > 0.0:
+        flex = flex_per_a * a_m
+    elif norm > 0.0:
         flex = (abs(xi) * l1 + abs(eta) * l2 + c * abs(phi_per_m) * l3) / norm
     else:
         flex = l1
     dy = 2.0 * b_m / ny
-    # parabolic pressure at the points, normalised to sum to N
+    # Parabolic pressure, normalised with each strip's exact integral along x,
+    # (4/3) h (1 - y^2/b^2): not with the sum over the points, which jumps
+    # whenever a point enters or leaves and would make every slipping
+    # traction ripple at V / dmat (aliased into the band by the sampling).
     total = 0.0
     for j in range(ny):
         y = -b_m + (j + 0.5) * dy
-        half = a_m * math.sqrt(max(1.0 - (y / b_m) ** 2, 0.0))
+        rest = max(1.0 - (y / b_m) ** 2, 0.0)
+        half = a_m * math.sqrt(rest)
+        total += 4.0 / 3.0 * half * rest * dy
         lo = int(math.ceil((xc - half - x_ref) / dmat))
         hi = int(math.floor((xc + half - x_ref) / dmat))
         if hi - lo + 1 > nbuf - 8:
             raise ValueError("transient FASTSIM: the patch holds more points than the state buffer")
         klo_new[j] = lo
         khi_new[j] = hi
-        for k in range(lo, hi + 1):
-            xp = x_ref + k * dmat - xc
-            val = 1.0 - (xp / a_m) ** 2 - (y / b_m) ** 2
-            if val > 0.0:
-                total += val
     if total <= 0.0:
         _empty(ux, klo, khi, klo_new, khi_new, dep_lo, dwork)
         return 0.0, 0.0, 0.0
-    scale = normal_n / (total * dmat * dy)
+    scale = normal_n / total
     fx = 0.0
     fy = 0.0
     work = 0.0
@@ -181,6 +194,24 @@ def transient_fastsim_kernel(xc, travel_m, dt, a_m, b_m, normal_n, mu, xi, eta, 
     return fx * area / flex, fy * area / flex, work * area / dt
 
 
+def flexibility_per_semi_axis(a_over_b: float, g_pa: float, c11: float, c22: float, c23: float, xi: float,
+                              eta: float, phi_times_a: float) -> float:
+    """Kalker's creepage-weighted flexibility L divided by a (1/Pa) at creepages (xi, eta) and spin phi.
+
+    ``phi_times_a`` is phi * a (dimensionless): with c = sqrt(a b) the weights
+    depend on a only through it, so L / a is fixed by the patch shape, the
+    elastic constants and the creepages. All creepages zero gives L1 / a.
+    """
+    l1 = 8.0 / (3.0 * g_pa * c11)
+    l2 = 8.0 / (3.0 * g_pa * c22)
+    l3 = math.pi * math.sqrt(a_over_b) / (4.0 * g_pa * c23)
+    c_phi = math.sqrt(1.0 / a_over_b) * phi_times_a  # c phi, c = a sqrt(b / a)
+    norm = math.sqrt(xi * xi + eta * eta + c_phi**2)
+    if norm == 0.0:
+        return l1
+    return (abs(xi) * l1 + abs(eta) * l2 + abs(c_phi) * l3) / norm
+
+
 @numba.njit(cache=True)
 def commit(ux, uy, klo, khi, ux_new, uy_new, klo_new, khi_new):
     """Make the last evaluated step the state (only the points now in the patch are copied)."""
@@ -202,11 +233,13 @@ class TransientPatch:
     largest semi-axis a the run may see, with margin).
     """
 
-    def __init__(self, ny: int, dmat_m: float, x_ref_m: float, max_half_length_m: float):
+    def __init__(self, ny: int, dmat_m: float, x_ref_m: float, max_half_length_m: float, flex_per_a: float = 0.0):
         if dmat_m <= 0 or max_half_length_m <= 0:
             raise ValueError("dmat_m and max_half_length_m must be positive")
         nbuf = int(np.ceil(2.0 * max_half_length_m / dmat_m)) + 32
         self.ny = ny
+        #: fixed flexibility L / a, 1/Pa (0: Kalker's weighted L of the current creepages)
+        self.flex_per_a = float(flex_per_a)
         self.dmat_m = float(dmat_m)
         self.x_ref_m = float(x_ref_m)
         self.ux = np.zeros((ny, nbuf))
@@ -226,7 +259,7 @@ class TransientPatch:
         out = transient_fastsim_kernel(xc_m, travel_m, dt_s, a_m, b_m, normal_n, mu, xi, eta, phi_per_m, g_pa,
                                        c11, c22, c23, self.x_ref_m, self.dmat_m, self.ux, self.uy, self.klo,
                                        self.khi, self.ux_new, self.uy_new, self.klo_new, self.khi_new,
-                                       self.dep_lo, self.dwork)
+                                       self.dep_lo, self.dwork, self.flex_per_a)
         if commit_state:
             commit(self.ux, self.uy, self.klo, self.khi, self.ux_new, self.uy_new, self.klo_new, self.khi_new)
         return out

@@ -108,12 +108,12 @@ def _deposit_transient(b_m, x_ref, dmat, klo, khi, dep_lo, dwork, wear_x0, wear_
 @numba.njit(cache=True)
 def _tangential(model, xc, travel, dt, a_m, b_m, normal, mu, xi, spin, vx, g_mod, c11, c22, c23,
                 px, py, pz, sxs, sys, cx, cy, carea, release, dens,
-                x_ref, dmat, ux, uy, klo, khi, ux_new, uy_new, klo_new, khi_new, dep_lo, dwork):
+                x_ref, dmat, ux, uy, klo, khi, ux_new, uy_new, klo_new, khi_new, dep_lo, dwork, flex_per_a):
     """Creep forces on the wheel and frictional power for creepage ``xi``: steady (0) or non-steady (1) FASTSIM."""
     if model == CONTACT_TRANSIENT:
         return transient_fastsim_kernel(xc, travel, dt, a_m, b_m, normal, mu, xi, 0.0, spin, g_mod, c11, c22, c23,
                                         x_ref, dmat, ux, uy, klo, khi, ux_new, uy_new, klo_new, khi_new, dep_lo,
-                                        dwork)
+                                        dwork, flex_per_a)
     return fastsim_kernel(a_m, b_m, normal, mu, xi, 0.0, spin, vx, g_mod, c11, c22, c23,
                           px, py, pz, sxs, sys, cx, cy, carea, release, dens)
 
@@ -128,6 +128,7 @@ def step_kernel(
     wear_x0, wear_dx, wear_y, work,
     out, out_offset, hold_speed,
     contact_model, torque_ramp_s, x_ref, dmat, ux, uy, klo, khi, ux_new, uy_new, klo_new, khi_new, dep_lo, dwork,
+    flex_per_a,
 ):
     """Advance ``n_steps`` steps of length ``dt`` (s) by symplectic Euler.
 
@@ -279,11 +280,11 @@ def step_kernel(
                 hi_f = mu * normal
                 f_lo, _, _ = _tangential(contact_model, xc, travel, dt, a_m, b_m, normal, mu, shift + gain * lo_f, spin, vx, g_mod,
                     c11, c22, c23, px, py, pz, sxs, sys, cx, cy, carea, release, dens,
-                    x_ref, dmat, ux, uy, klo, khi, ux_new, uy_new, klo_new, khi_new, dep_lo, dwork)
+                    x_ref, dmat, ux, uy, klo, khi, ux_new, uy_new, klo_new, khi_new, dep_lo, dwork, flex_per_a)
                 g_lo = lo_f - f_lo
                 f_hi, _, _ = _tangential(contact_model, xc, travel, dt, a_m, b_m, normal, mu, shift + gain * hi_f, spin, vx, g_mod,
                     c11, c22, c23, px, py, pz, sxs, sys, cx, cy, carea, release, dens,
-                    x_ref, dmat, ux, uy, klo, khi, ux_new, uy_new, klo_new, khi_new, dep_lo, dwork)
+                    x_ref, dmat, ux, uy, klo, khi, ux_new, uy_new, klo_new, khi_new, dep_lo, dwork, flex_per_a)
                 g_hi = hi_f - f_hi
                 side = 0
                 root = fx_prev
@@ -294,7 +295,7 @@ def step_kernel(
                         root = hi_f - g_hi * (hi_f - lo_f) / (g_hi - g_lo)
                     f_r, _, _ = _tangential(contact_model, xc, travel, dt, a_m, b_m, normal, mu, shift + gain * root, spin, vx, g_mod,
                     c11, c22, c23, px, py, pz, sxs, sys, cx, cy, carea, release, dens,
-                    x_ref, dmat, ux, uy, klo, khi, ux_new, uy_new, klo_new, khi_new, dep_lo, dwork)
+                    x_ref, dmat, ux, uy, klo, khi, ux_new, uy_new, klo_new, khi_new, dep_lo, dwork, flex_per_a)
                     g_r = root - f_r
                     if abs(g_r) <= 1e-9 * (1.0 + mu * normal) or hi_f - lo_f <= 1e-12 * (1.0 + mu * normal):
                         break
@@ -313,7 +314,7 @@ def step_kernel(
                 xi = shift + gain * root
             fx, fy, fric = _tangential(contact_model, xc, travel, dt, a_m, b_m, normal, mu, xi, spin, vx, g_mod,
                     c11, c22, c23, px, py, pz, sxs, sys, cx, cy, carea, release, dens,
-                    x_ref, dmat, ux, uy, klo, khi, ux_new, uy_new, klo_new, khi_new, dep_lo, dwork)
+                    x_ref, dmat, ux, uy, klo, khi, ux_new, uy_new, klo_new, khi_new, dep_lo, dwork, flex_per_a)
             if contact_model == CONTACT_TRANSIENT:
                 commit_patch(ux, uy, klo, khi, ux_new, uy_new, klo_new, khi_new)
                 _deposit_transient(b_m, x_ref, dmat, klo, khi, dep_lo, dwork, wear_x0, wear_dx, wear_y, work)
@@ -364,7 +365,7 @@ def step_kernel(
             # no contact: the points leave the (vanished) patch
             _tangential(contact_model, xc, travel, dt, 0.0, 0.0, 0.0, mu, xi, spin, vx, g_mod,
                         c11, c22, c23, px, py, pz, sxs, sys, cx, cy, carea, release, dens,
-                        x_ref, dmat, ux, uy, klo, khi, ux_new, uy_new, klo_new, khi_new, dep_lo, dwork)
+                        x_ref, dmat, ux, uy, klo, khi, ux_new, uy_new, klo_new, khi_new, dep_lo, dwork, flex_per_a)
             commit_patch(ux, uy, klo, khi, ux_new, uy_new, klo_new, khi_new)
         # --- generalised forces; the rail receives the reactions (-N down, -Fx)
         for k in range(m):

@@ -66,7 +66,7 @@ from ..contact.fastsim import fastsim
 from ..contact.hertz import HertzContact
 from ..contact.kalker import kalker_coefficients
 from ..models.vehicle import VehicleParameters
-from ..contact.fastsim_transient import TransientPatch
+from ..contact.fastsim_transient import TransientPatch, flexibility_per_semi_axis
 from ._transient_kernels import (
     CONTACT_STEADY,
     CONTACT_TRANSIENT,
@@ -406,6 +406,22 @@ def steady_creepage(contact: ContactParameters, normal_n: float, force_n: float,
     return float(brentq(residual, 0.0, 1.0, xtol=1e-15, rtol=1e-12))
 
 
+def operating_flexibility(contact: ContactParameters, vehicle: VehicleParameters, speed_m_per_s: float) -> float:
+    """The non-steady contact's fixed flexibility L / a (1/Pa) at the run's operating point.
+
+    Kalker's creepage-weighted L at the steady creepage of the set traction
+    and the nominal spin under the static load (see
+    :func:`railcorr.contact.fastsim_transient.transient_fastsim_kernel`).
+    """
+    load = vehicle.static_wheel_load_n
+    fx = vehicle.driving_torque_n_m / vehicle.wheel_radius_m
+    xi = steady_creepage(contact, load, fx, speed_m_per_s, vehicle.nominal_spin_per_m)
+    a, b = contact.hertz.semi_axes_m(load)
+    c11, c22, c23 = contact.kalker()
+    phi = vehicle.nominal_spin_per_m * (1.0 - xi)
+    return flexibility_per_semi_axis(a / b, contact.shear_modulus_pa, c11, c22, c23, xi, 0.0, phi * a)
+
+
 def simulate(
     track: TrackReduction,
     vehicle: VehicleParameters,
@@ -525,7 +541,8 @@ def simulate(
     work = np.zeros((len(wear_grid.y_m), wear_grid.count))
     out = np.zeros((n_steps, N_OUT))
     a_static = contact.hertz.semi_axes_m(load)[0]
-    patch = TransientPatch(contact.grid_ny, contact.material_step_m, x_start_m - 0.05, 3.0 * a_static)
+    flex_per_a = operating_flexibility(contact, vehicle, speed_m_per_s) if transient_contact else 0.0
+    patch = TransientPatch(contact.grid_ny, contact.material_step_m, x_start_m - 0.05, 3.0 * a_static, flex_per_a)
     if transient_contact:
         b_static = contact.hertz.semi_axes_m(load)[1]
         travel = speed_m_per_s * dt_s
@@ -581,7 +598,7 @@ def simulate(
             out, done, hold_speed,
             CONTACT_TRANSIENT if transient_contact else CONTACT_STEADY, float(torque_ramp_s) if paper else 0.0,
             patch.x_ref_m, patch.dmat_m, patch.ux, patch.uy, patch.klo, patch.khi, patch.ux_new, patch.uy_new,
-            patch.klo_new, patch.khi_new, patch.dep_lo, patch.dwork,
+            patch.klo_new, patch.khi_new, patch.dep_lo, patch.dwork, flex_per_a,
         )
         done += chunk
         if progress is not None:

@@ -34,6 +34,7 @@ from ..solvers.transient import (
     TrackReduction,
     TransientResult,
     WearGrid,
+    operating_flexibility,
     reduction_from_modes,
     simulate,
 )
@@ -84,7 +85,7 @@ def creep_sensitivities(contact: ContactParameters, veh, speed_m_per_s: float) -
 
 
 def replay_contact(contact: ContactParameters, res, sin_gamma: float, window_m: tuple[float, float], x0_m: float,
-                   vary: str) -> np.ndarray:
+                   vary: str, flex_per_a: float = 0.0) -> np.ndarray:
     """The non-steady contact alone, driven by one recorded input with the other held: Fx per step, N.
 
     ``vary="creepage"`` replays the recorded creepage (and spin) at the mean
@@ -114,7 +115,7 @@ def replay_contact(contact: ContactParameters, res, sin_gamma: float, window_m: 
     a1, b1 = contact.hertz.a_per_load_m, contact.hertz.b_per_load_m
     c11, c22, c23 = contact.kalker()
     a_max = a1 * max(float(normal.max()), 1.0) ** (1.0 / 3.0)
-    patch = TransientPatch(contact.grid_ny, contact.material_step_m, float(x[0]) - 0.05, 1.5 * a_max)
+    patch = TransientPatch(contact.grid_ny, contact.material_step_m, float(x[0]) - 0.05, 1.5 * a_max, flex_per_a)
     out = np.zeros(len(x))
     dt = float(t[1] - t[0]) if len(t) > 1 else 1.0
     travel = float(x[1] - x[0]) if len(x) > 1 else 0.0
@@ -259,7 +260,7 @@ class ReducedTrack:
 
 
 def reduced_track(study, model_spec, a_static_m: float, progress: Progress, stop_check: Callable[[], None],
-                  cache_dir=None) -> ReducedTrack:
+                  cache_dir=None, start_offset_m: float = 0.0) -> ReducedTrack:
     """The track's modal reduction for ``study``'s run, from the disk cache when present (:mod:`railcorr.cache`).
 
     The key is the whole model spec, the modal cut-off, the run's x range, the
@@ -277,9 +278,9 @@ def reduced_track(study, model_spec, a_static_m: float, progress: Progress, stop
     x0, lo, hi = float(lay["origin_m"]), 0.0, float(lay["length_m"])
     run = float(study.run_length_m)
     margin = 0.05
-    if x0 + run + margin > hi:
+    if x0 + max(start_offset_m, 0.0) + run + margin > hi:
         raise ValueError(f"run_length_m: the run must end {margin} m before the rail end at {hi - x0:.3f} m from O")
-    x_from, x_to = max(lo, x0 - margin), x0 + run + margin
+    x_from, x_to = max(lo, x0 + min(start_offset_m, 0.0) - margin), x0 + max(start_offset_m, 0.0) + run + margin
     computed = []
 
     def compute() -> dict[str, np.ndarray]:
@@ -342,8 +343,14 @@ class TrackRun:
     track: ReducedTrack
 
 
-def simulate_track(study, model_spec, progress: Progress, should_stop: ShouldStop) -> TrackRun:
-    """Reduce (or read from the cache), roll and post-process one track (module docstring)."""
+def simulate_track(study, model_spec, progress: Progress, should_stop: ShouldStop,
+                   start_offset_m: float = 0.0) -> TrackRun:
+    """Reduce (or read from the cache), roll and post-process one track (module docstring).
+
+    ``start_offset_m`` (m, for sensitivity studies; not a study field) starts
+    the run that far after position O instead of at O; distances in the
+    result are then measured from that start.
+    """
 
     def stop_check() -> None:
         check_stop(should_stop)
@@ -353,10 +360,10 @@ def simulate_track(study, model_spec, progress: Progress, should_stop: ShouldSto
     e, nu = spec.young_modulus_pa, spec.poisson_ratio
     hertz = wheel_rail_hertz(study.vehicle.wheel_radius_m, RAIL_54E1_CROWN_RADIUS_M, e, nu)
     a_static = hertz.semi_axes_m(veh.static_wheel_load_n)[0]
-    reduced = reduced_track(study, model_spec, a_static, progress, stop_check)
+    reduced = reduced_track(study, model_spec, a_static, progress, stop_check, start_offset_m=start_offset_m)
     stop_check()
     track = reduced.reduction
-    x0 = reduced.origin_x_m
+    x0 = reduced.origin_x_m + float(start_offset_m)
     run = float(study.run_length_m)
     progress(0.32, "reducing the track")
 
@@ -412,7 +419,8 @@ def simulate_track(study, model_spec, progress: Progress, should_stop: ShouldSto
     matches = match_modes(peaks_l, reduced.modal_frequency_hz, reduced.modal_families, tolerance_hz=resolution_hz)
     replay = None
     if study.tangential_contact == "fastsim-transient":
-        replay = {vary: replay_contact(contact, res, veh.sin_contact_angle, (a0, a1), x0, vary)
+        flex = operating_flexibility(contact, veh, speed)
+        replay = {vary: replay_contact(contact, res, veh.sin_contact_angle, (a0, a1), x0, vary, flex)
                   for vary in ("creepage", "normal_force")}
     diagnosis = creepage_diagnosis(res, x0, speed, study.vehicle.wheel_radius_m, (a0, a1),
                                    creep_sensitivities(contact, veh, speed), replay)
