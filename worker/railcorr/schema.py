@@ -40,8 +40,9 @@ TRACK_FMAX_LIMIT_HZ = 5_000.0
 #: The rig is 1/5 scale, so its interesting range is five times higher; the
 #: paper measures it to 10 kHz.
 RIG_FMAX_LIMIT_HZ = 20_000.0
-#: Number of ODS read-out positions on each model (paper Fig. 3f and Fig. 4a).
-TRACK_POSITION_COUNT = 20
+#: Number of ODS read-out positions on each model (paper Fig. 3f and Fig. 4a);
+#: the track's count lives in track_layout (numpy only), which the schema uses.
+from .track_layout import TRACK_POSITION_COUNT  # noqa: E402
 RIG_POSITION_COUNT = 10
 #: A sweep fans out one run per grid point.
 SWEEP_MAX_POINTS = 200
@@ -77,6 +78,10 @@ class CustomLongitudinalConstraint(StrictModel):
         le=1.0e9,
         description="Longitudinal viscous damping per fastening, N s/m.",
     )
+
+
+#: Rail model fidelity: Timoshenko beam or CMS-reduced hex8 solid (docs/solid.md).
+Fidelity = Literal["beam", "solid"]
 
 
 class TrackModel(StrictModel):
@@ -164,6 +169,26 @@ class TrackModel(StrictModel):
         le=0.5,
         description="Structural loss factor of the rail (hysteretic damping in FRFs; 0 = none), -.",
     )
+    fidelity: Fidelity = Field(
+        "beam",
+        description="Rail model: 'beam' (Timoshenko beam, fast) or 'solid' (hex8 solid reduced by component mode synthesis, docs/solid.md).",
+    )
+    solid_section_edge_m: float = Field(
+        0.01, ge=0.002, le=0.03, description="Solid fidelity: quad edge of the 54E1 section mesh, m."
+    )
+    solid_station_spacing_m: float = Field(
+        0.01, ge=0.002, le=0.05, description="Solid fidelity: largest spacing of the mesh stations along the rail, m."
+    )
+    solid_half_section: bool = Field(
+        True,
+        description="Solid fidelity: mesh half the section with a symmetry plane (keeps longitudinal and vertical motion, drops lateral bending and torsion).",
+    )
+    solid_interface_modes: int = Field(
+        40, ge=4, le=400, description="Solid fidelity: characteristic constraint modes kept at each span cut, -."
+    )
+    solid_fixed_interface_hz: float = Field(
+        12000.0, ge=1000.0, le=60000.0, description="Solid fidelity: cut-off of the fixed-interface span modes, Hz (at least twice the band)."
+    )
 
 
 RigConstraintType = Literal[1, 2, 3, 4, 5]
@@ -208,6 +233,26 @@ class RigModel(StrictModel):
     density_kg_per_m3: float = Field(7850.0, gt=100.0, le=30000.0, description="Density, kg/m^3.")
     loss_factor: float = Field(
         0.0, ge=0.0, le=0.5, description="Structural loss factor of rail and beam (0 = none), -."
+    )
+    fidelity: Fidelity = Field(
+        "beam",
+        description="Rail model: 'beam' (Timoshenko beam, fast) or 'solid' (hex8 solid reduced by component mode synthesis, docs/solid.md).",
+    )
+    solid_section_edge_m: float = Field(
+        0.002, ge=0.0005, le=0.006, description="Solid fidelity: quad edge of the rig rail section mesh, m."
+    )
+    solid_station_spacing_m: float = Field(
+        0.005, ge=0.001, le=0.02, description="Solid fidelity: largest spacing of the mesh stations along the rail, m."
+    )
+    solid_half_section: bool = Field(
+        False,
+        description="Solid fidelity: mesh half the section with a symmetry plane (no lateral hammer direction then).",
+    )
+    solid_interface_modes: int = Field(
+        40, ge=4, le=400, description="Solid fidelity: characteristic constraint modes kept at each bay cut, -."
+    )
+    solid_fixed_interface_hz: float = Field(
+        30000.0, ge=1000.0, le=100000.0, description="Solid fidelity: cut-off of the fixed-interface bay modes, Hz (at least twice the band)."
     )
 
 

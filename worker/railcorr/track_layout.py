@@ -7,9 +7,16 @@ part of the rail.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
-from .schema import TRACK_POSITION_COUNT, TrackModel
+if TYPE_CHECKING:  # type only: the schema imports this module, not the other way round
+    from .schema import TrackModel
+
+#: Number of ODS read-out positions on the track (paper Fig. 3f); the schema
+#: re-exports it.
+TRACK_POSITION_COUNT = 20
 
 #: Spacing of the ODS read-out positions along the railhead, m (paper Fig. 3f
 #: is withheld: an assumption documented in docs/parameters.md).

@@ -21,8 +21,21 @@ from ..fe.model import FAMILY_NAMES, FEModel
 from ..schema import RigModel, TrackModel
 
 
-def build_model(spec: TrackModel | RigModel) -> FEModel:
-    """Assemble the FE model of a validated model spec (SI units throughout)."""
+def build_model(spec: TrackModel | RigModel, progress=None) -> FEModel:
+    """Assemble the FE model of a validated model spec (SI units throughout).
+
+    ``fidelity="solid"`` gives a CMS-reduced solid chain
+    (:class:`railcorr.models.solid_chain.SolidChainModel`, docs/solid.md);
+    ``progress(fraction, phase)`` then reports meshing, span reduction and chain.
+    """
+    if getattr(spec, "fidelity", "beam") == "solid":
+        if isinstance(spec, TrackModel):
+            from .solid_track import build_solid_track
+
+            return build_solid_track(spec, progress)
+        from .solid_rig import build_solid_rig
+
+        return build_solid_rig(spec, progress)
     if isinstance(spec, TrackModel):
         from .track import build_track
 

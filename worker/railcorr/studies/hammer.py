@@ -59,28 +59,43 @@ def _rows(model) -> list[dict[str, Any]]:
 
 
 def run(study: Any, progress: Progress, should_stop: ShouldStop) -> StudyResult:
+    """Simulate the test, estimate the FRFs, summarise, and package the result items."""
+    sim = simulate(study, progress, should_stop)
+    progress(0.85, "estimation")
+    est = estimate(sim, study)
+    check_stop(should_stop)
+    progress(0.92, "peaks and ODS")
+    summ, extra = summarise(sim, est, study)
+    out = StudyResult(summary=summ, items=result_items(sim, est, extra, study))
+    # Every impact and every response row (too large for an item);
+    # ``railcorr run --out`` writes them as UFF 58 time data.
+    out.impact_records = sim["records"]
+    progress(1.0, "done")
+    return out
+
+
+def simulate(study: Any, progress: Progress, should_stop: ShouldStop) -> dict:
+    """Model, modes to ``2 fmax``, the reduced system and the simulated impact records (steps 1-3)."""
     from ..models import build_model
-    from ..post.dispersion import dispersion_by_family
-    from ..post.frf import estimate_frf
-    from ..post.ods import ods_at, ods_matrix
-    from ..post.peaks import find_frf_peaks
     from ..solvers.harmonic import reduce_system
     from ..solvers.impact import simulate_impact
-    from ..solvers.modal import modal_analysis
-    from .modal import modes_item
+    from .modal import is_solid, model_modes
 
     progress(0.0, "assembling")
-    model = build_model(study.model)
+    model = build_model(study.model, progress=scaled(progress, 0.0, 0.45))
     check_stop(should_stop)
 
     mode_fmax_hz = MODE_FMAX_FACTOR * study.fmax_hz
-    modal = modal_analysis(model, mode_fmax_hz, progress=scaled(progress, 0.05, 0.6))
+    lo = 0.45 if is_solid(model) else 0.05
+    modal = model_modes(model, mode_fmax_hz, scaled(progress, lo, 0.6))
     check_stop(should_stop)
 
     progress(0.6, "reduction")
     positions = np.asarray(model.positions_m, dtype=float)
     exc_index = study.excitation_position - 1
     exc_x_m = float(positions[exc_index])
+    if is_solid(model) and model.half and study.direction == "y":
+        raise ValueError("direction: a lateral (y) hammer needs model.solid_half_section = false (the half section has no lateral motion)")
     out_op = sp.vstack([model.readout_operator(d) for d in DIRECTIONS]).tocsr()
     in_op = model.displacement_operator([exc_x_m], study.direction, "head_top")
     eta = float(model.loss_factor)
@@ -110,8 +125,17 @@ def run(study: Any, progress: Progress, should_stop: ShouldStop) -> StudyResult:
         seed=study.seed,
     )
     check_stop(should_stop)
+    return dict(
+        model=model, modal=modal, mode_fmax_hz=mode_fmax_hz, positions=positions, exc_index=exc_index,
+        exc_x_m=exc_x_m, eta=eta, reduced_time=reduced_time, reduced_freq=reduced_freq, records=records,
+    )
 
-    progress(0.85, "estimation")
+
+def estimate(sim: dict, study: Any) -> dict:
+    """H1 FRFs and coherence by Eq. 2 and the modal FRFs on the same lines (step 4)."""
+    from ..post.frf import estimate_frf
+
+    records = sim["records"]
     force_window_s = records.force_settled_s
     est = estimate_frf(
         records.force_n, records.acceleration_m_per_s2, records.sample_rate_hz,
@@ -119,11 +143,21 @@ def run(study: Any, progress: Progress, should_stop: ShouldStop) -> StudyResult:
         force_window_s=force_window_s, force_taper_s=0.1 * force_window_s,
     )
     freq = est.frequency_hz
-    h_modal = reduced_freq.receptance_at(2j * np.pi * freq)[:, 0, :]
-    h_modal_windowed = reduced_time.windowed_receptance(freq, est.decay_rate_1_per_s)[:, 0, :]
-    check_stop(should_stop)
+    h_modal = sim["reduced_freq"].receptance_at(2j * np.pi * freq)[:, 0, :]
+    h_modal_windowed = sim["reduced_time"].windowed_receptance(freq, est.decay_rate_1_per_s)[:, 0, :]
+    return dict(est=est, freq=freq, h_modal=h_modal, h_modal_windowed=h_modal_windowed, force_window_s=force_window_s)
 
-    progress(0.92, "peaks and ODS")
+
+def summarise(sim: dict, e: dict, study: Any) -> tuple[dict, dict]:
+    """Peaks, ODS, the impact-vs-modal deviation and the summary dict (step 5)."""
+    from ..post.dispersion import dispersion_by_family
+    from ..post.ods import ods_at
+    from ..post.peaks import find_frf_peaks
+
+    model, modal, records = sim["model"], sim["modal"], sim["records"]
+    positions, exc_index, exc_x_m, eta = sim["positions"], sim["exc_index"], sim["exc_x_m"], sim["eta"]
+    est, freq, h_modal_windowed = e["est"], e["freq"], e["h_modal_windowed"]
+    force_window_s = e["force_window_s"]
     P = positions.size
     d_index = DIRECTIONS.index(study.direction)
     drive_row = d_index * P + exc_index
@@ -207,7 +241,7 @@ def run(study: Any, progress: Progress, should_stop: ShouldStop) -> StudyResult:
         "excitation": excitation,
         "windows": windows,
         "mode_count": int(modal.frequency_hz.size),
-        "mode_fmax_hz": mode_fmax_hz,
+        "mode_fmax_hz": sim["mode_fmax_hz"],
         "family_counts": modal.family_counts(),
         "damping": {
             "modal_damping_ratio": study.modal_damping_ratio,
@@ -221,6 +255,18 @@ def run(study: Any, progress: Progress, should_stop: ShouldStop) -> StudyResult:
         lo, hi = model.rail_x_range_m
         summary["dispersion"] = dispersion_by_family(peak_rows, hi - lo, key="family")
 
+    return summary, dict(rows=rows, reference=reference, peak_rows=peak_rows, peak_f=peak_f, block=block)
+
+
+def result_items(sim: dict, e: dict, extra: dict, study: Any) -> list[ResultItem]:
+    """The result items: FRFs (impact and modal), ODS, modes, time signals, peak table."""
+    from ..post.ods import ods_matrix
+    from .modal import modes_item
+
+    model, modal, records = sim["model"], sim["modal"], sim["records"]
+    positions, exc_index = sim["positions"], sim["exc_index"]
+    est, freq, h_modal, h_modal_windowed = e["est"], e["freq"], e["h_modal"], e["h_modal_windowed"]
+    rows, reference, peak_rows, peak_f, block = (extra[k] for k in ("rows", "reference", "peak_rows", "peak_f", "block"))
     frf_meta = {
         "axis": "frequency_hz",
         "columns": ["receptance_m_per_n", "coherence"],
@@ -279,12 +325,7 @@ def run(study: Any, progress: Progress, should_stop: ShouldStop) -> StudyResult:
             meta={"rows": peak_rows, "description": "Peaks of the driving-point FRF with the nearest mode."},
         ),
     ]
-    progress(1.0, "done")
-    result = StudyResult(summary=summary, items=items)
-    # Every impact and every response row (not an item: too large to store);
-    # ``railcorr run --out`` writes them as UFF 58 time data.
-    result.impact_records = records
-    return result
+    return items
 
 
 def _with_damping(item: ResultItem, damping_ratio: float) -> ResultItem:

@@ -49,14 +49,27 @@ def mode_summary(modal) -> list[dict[str, Any]]:
     ]
 
 
-def run(study: Any, progress: Progress, should_stop: ShouldStop) -> StudyResult:
-    from ..models import build_model
+def is_solid(model) -> bool:
+    """True for a CMS-reduced solid chain (solid fidelity)."""
+    return hasattr(model, "modal_analysis")
+
+
+def model_modes(model, fmax_hz: float, progress: Progress | None = None):
+    """Modes up to ``fmax_hz``: the chain's own dense solver in solid fidelity, sliced Lanczos in beam fidelity."""
     from ..solvers.modal import modal_analysis
 
+    if is_solid(model):
+        return model.modal_analysis(fmax_hz, progress=progress)
+    return modal_analysis(model, fmax_hz, progress=progress)
+
+
+def run(study: Any, progress: Progress, should_stop: ShouldStop) -> StudyResult:
+    from ..models import build_model
+
     progress(0.0, "assembling")
-    model = build_model(study.model)
+    model = build_model(study.model, progress=scaled(progress, 0.0, 0.8))
     check_stop(should_stop)
-    modal = modal_analysis(model, study.fmax_hz, progress=scaled(progress, 0.1, 0.95))
+    modal = model_modes(model, study.fmax_hz, scaled(progress, 0.8 if is_solid(model) else 0.1, 0.95))
     check_stop(should_stop)
     summary = {
         "model": model.summary_info(),

@@ -1,0 +1,360 @@
+"""Pieces shared by the solid-fidelity presets: section meshes, component parts, the chain model.
+
+A solid preset (:mod:`.solid_track`, :mod:`.solid_rig`) builds its rail as
+hex8 solid pieces (:mod:`railcorr.fe.solid_mesh`), one per sleeper span or
+constraint bay, reduces each by Craig-Bampton with interface reduction
+(:mod:`railcorr.solvers.cms`) and joins them into a :class:`SolidChainModel`,
+which the studies use like an :class:`~railcorr.fe.model.FEModel`: ``K``,
+``M``, ``C`` (in reduced coordinates), ``displacement_operator`` and
+``readout_operator`` on the railhead crown line, ``modal_analysis``.
+
+Units SI: m, kg, N/m, N s/m, Hz. Axes: x along the rail, y lateral, z up
+from the rail foot bottom (solid meshes); the beam presets put z = 0 on the
+neutral axis instead, which only matters to offsets, not to results.
+
+Kinetic-energy families of a solid (labels of the modes), from the lumped
+nodal masses ``m_i`` (row sums of the consistent mass) per station:
+longitudinal = sum m u^2; torsion = the rigid rotation of the section about
+its mass centre (least squares, ``theta = sum m (y' w - z' v) / J``),
+``J theta^2``; lateral / vertical = the remaining ``sum m v^2`` / ``sum m
+w^2`` after removing the rotation's share of each; other = every non-rail
+dof (sleepers, the rig's I-beam) with its exact mass. In-plane section
+deformation (web bending) is thus counted as lateral or vertical motion. On
+a half section (symmetry plane y = 0) torsion is absent and set to zero.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Callable
+
+import numpy as np
+import scipy.sparse as sp
+
+from ..fe.model import FAMILY_NAMES
+from ..fe.sections import load_profile
+from ..fe.solid_mesh import SectionQuadMesh, SolidMesh, polygon_quads
+from ..solvers import cms
+
+_DIRS = {"x": 0, "y": 1, "z": 2}
+
+
+def section_polygon(profile: str, half: bool, bottom_y_m) -> np.ndarray:
+    """The rail profile polygon (m), full or the half ``y >= 0``, with extra vertices on the foot bottom.
+
+    ``bottom_y_m``: lateral positions (m) where the mesh must have foot-bottom
+    nodes (the rows of the spring pattern), inserted as polygon vertices so
+    that gmsh puts nodes there.
+    """
+    pts = np.asarray(load_profile(profile)["points_yz_m"], float)
+    if half:
+        # The profile starts at (0, 0) and runs counter-clockwise through the
+        # y > 0 side to the crown point (0, top); the symmetry line closes it.
+        top = int(np.flatnonzero((np.abs(pts[:, 0]) < 1e-12) & (pts[:, 1] > 0))[0])
+        pts = pts[: top + 1]
+    ys = sorted(float(y) for y in bottom_y_m if (not half or y > 1e-12))
+    out = []
+    n = len(pts)
+    for a in range(n):
+        p, q = pts[a], pts[(a + 1) % n]
+        out.append(p)
+        if abs(p[1]) < 1e-12 and abs(q[1]) < 1e-12:
+            lo, hi = sorted((p[0], q[0]))
+            inner = [y for y in ys if lo + 1e-9 < y < hi - 1e-9]
+            inner = sorted(inner, reverse=bool(q[0] < p[0]))
+            out.extend([[y, 0.0] for y in inner])
+    return np.array(out)
+
+
+def section_mesh(profile: str, half: bool, edge_m: float, bottom_y_m) -> SectionQuadMesh:
+    """gmsh quad mesh of the section polygon (see :func:`section_polygon`)."""
+    return polygon_quads(section_polygon(profile, half, bottom_y_m), edge_m)
+
+
+def stations(x0_m: float, x1_m: float, required_m, spacing_m: float) -> np.ndarray:
+    """x stations from ``x0_m`` to ``x1_m`` through every required point, at most ``spacing_m`` apart."""
+    req = np.unique(np.concatenate([[x0_m, x1_m], np.asarray(required_m, float)]))
+    req = req[(req >= x0_m - 1e-12) & (req <= x1_m + 1e-12)]
+    parts = [req[:1]]
+    for a, b in zip(req[:-1], req[1:]):
+        n = max(1, int(np.ceil((b - a) / spacing_m - 1e-9)))
+        parts.append(np.linspace(a, b, n + 1)[1:])
+    return np.concatenate(parts)
+
+
+@dataclass
+class Piece:
+    """A component under construction: a solid rail piece plus extra dofs (sleepers, a beam).
+
+    Stiffness, mass and damping are accumulated as COO triplets; ``fixed``
+    collects dofs to eliminate. Rail dofs come first (``3 * node + c``),
+    extra dofs after them.
+    """
+
+    mesh: SolidMesh
+    section: SectionQuadMesh
+    half: bool
+    n_extra: int = 0
+    rows: list = field(default_factory=list)
+    fixed: set = field(default_factory=set)
+
+    @property
+    def n_rail(self) -> int:
+        return self.mesh.dof_count
+
+    @property
+    def n(self) -> int:
+        return self.n_rail + self.n_extra
+
+    def add_extra(self, count: int) -> np.ndarray:
+        start = self.n
+        self.n_extra += count
+        return np.arange(start, start + count)
+
+    def add(self, which: str, rows, cols, vals) -> None:
+        self.rows.append((which, np.asarray(rows, int).ravel(), np.asarray(cols, int).ravel(), np.asarray(vals, float).ravel()))
+
+    def add_spring(self, dofs, weights, k: float, c: float = 0.0) -> None:
+        """A spring-damper on the combination ``g . u`` (``g`` = ``weights`` on ``dofs``): K += k g g^T."""
+        dofs = np.asarray(dofs, int)
+        w = np.asarray(weights, float)
+        r = np.repeat(dofs, dofs.size)
+        cc = np.tile(dofs, dofs.size)
+        ww = np.outer(w, w).ravel()
+        self.add("K", r, cc, k * ww)
+        if c:
+            self.add("C", r, cc, c * ww)
+
+    def station_nodes(self, k: int) -> np.ndarray:
+        ns = len(self.section.nodes_yz_m)
+        return np.arange(ns) + k * ns
+
+    def matrices(self, rail_K, rail_M):
+        n = self.n
+        out = {}
+        for which, base in (("K", rail_K), ("M", rail_M), ("C", None)):
+            parts = [r for r in self.rows if r[0] == which]
+            mat = sp.csr_matrix((n, n))
+            if base is not None:
+                mat = mat + sp.block_diag([base, sp.csr_matrix((self.n_extra, self.n_extra))], format="csr")
+            if parts:
+                r = np.concatenate([p[1] for p in parts])
+                c = np.concatenate([p[2] for p in parts])
+                v = np.concatenate([p[3] for p in parts])
+                mat = mat + sp.coo_matrix((v, (r, c)), shape=(n, n)).tocsr()
+            out[which] = mat
+        return out
+
+
+def rail_family_operators(piece: Piece, rail_M: sp.spmatrix, free: np.ndarray, extra_mass: sp.spmatrix | None) -> dict:
+    """Family kinetic-energy forms of a piece on its free dofs (module docstring)."""
+    n_rail = piece.n_rail
+    lumped = np.asarray(rail_M.sum(axis=1)).ravel()[0::3]  # nodal mass, kg (equal for x, y, z)
+    index = -np.ones(piece.n, int)
+    index[free] = np.arange(free.size)
+    nf = free.size
+
+    def diag_on(comp):
+        dofs = 3 * np.arange(n_rail // 3) + comp
+        ok = index[dofs] >= 0
+        return sp.csr_matrix((lumped[ok], (index[dofs[ok]], index[dofs[ok]])), shape=(nf, nf))
+
+    fam = {
+        "longitudinal": diag_on(0),
+        "lateral": diag_on(1),
+        "vertical": diag_on(2),
+    }
+    if not piece.half:
+        yz = piece.section.nodes_yz_m
+        ns = len(yz)
+        nst = len(piece.mesh.nodes_xyz_m) // ns
+        rows, cols, vals = [], [], []
+        ms = lumped.reshape(nst, ns)
+        jy = np.zeros(nst)
+        jz = np.zeros(nst)
+        for k in range(nst):
+            m = ms[k]
+            yc = np.sum(m * yz[:, 0]) / m.sum()
+            zc = np.sum(m * yz[:, 1]) / m.sum()
+            dy, dz = yz[:, 0] - yc, yz[:, 1] - zc
+            J = np.sum(m * (dy**2 + dz**2))
+            jy[k] = np.sum(m * dz**2) / J  # share of the rotation energy in v
+            jz[k] = np.sum(m * dy**2) / J  # share in w
+            nodes = piece.station_nodes(k)
+            for dofs, coef in ((3 * nodes + 1, -m * dz), (3 * nodes + 2, m * dy)):
+                ok = index[dofs] >= 0
+                rows.append(np.full(ok.sum(), k))
+                cols.append(index[dofs[ok]])
+                vals.append(coef[ok] / np.sqrt(J))
+        A = sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(nst, nf))
+        fam["torsion"] = (A, np.ones(nst))
+        # Remove the rotation's share from the lateral and vertical sums.
+        fam["lateral"] = (sp.vstack([_sqrt_diag(fam["lateral"]), A]).tocsr(), np.concatenate([np.ones(nf), -jy]))
+        fam["vertical"] = (sp.vstack([_sqrt_diag(fam["vertical"]), A]).tocsr(), np.concatenate([np.ones(nf), -jz]))
+    if extra_mass is not None:
+        fam["other"] = extra_mass
+    return fam
+
+
+def _sqrt_diag(D: sp.spmatrix) -> sp.csr_matrix:
+    return sp.diags(np.sqrt(D.diagonal())).tocsr()
+
+
+def head_crown_nodes(section: SectionQuadMesh) -> int:
+    """Section node on the railhead crown line: the highest, nearest the centre line."""
+    yz = section.nodes_yz_m
+    top = yz[:, 1].max()
+    cand = np.flatnonzero(np.abs(yz[:, 1] - top) < 1e-6)
+    if cand.size == 0:
+        cand = np.argsort(-yz[:, 1])[:5]
+    return int(cand[np.argmin(np.abs(yz[cand, 0]))])
+
+
+def crown_output_rows(piece: Piece, free: np.ndarray) -> tuple[sp.csr_matrix, np.ndarray]:
+    """Rows (3 * n_stations, n_free) of the crown node's (x, y, z) displacement at every station; station x."""
+    index = -np.ones(piece.n, int)
+    index[free] = np.arange(free.size)
+    node = head_crown_nodes(piece.section)
+    ns = len(piece.section.nodes_yz_m)
+    xs = np.unique(piece.mesh.nodes_xyz_m[:, 0])
+    r, c = [], []
+    for k in range(xs.size):
+        for comp in range(3):
+            col = index[3 * (node + k * ns) + comp]
+            if col >= 0:
+                r.append(3 * k + comp)
+                c.append(col)
+    R = sp.csr_matrix((np.ones(len(r)), (r, c)), shape=(3 * xs.size, free.size))
+    return R, xs
+
+
+def finish_component(piece: Piece, rail_K, rail_M, left_nodes, right_nodes, extra_mass_dofs=None) -> tuple[cms.Component, np.ndarray]:
+    """Eliminate the fixed dofs and wrap as a :class:`~railcorr.solvers.cms.Component`; also station x."""
+    mats = piece.matrices(rail_K, rail_M)
+    fixed = np.array(sorted(piece.fixed), int)
+    keep = np.ones(piece.n, bool)
+    keep[fixed] = False
+    free = np.flatnonzero(keep)
+    index = -np.ones(piece.n, int)
+    index[free] = np.arange(free.size)
+    K = mats["K"][free][:, free].tocsc()
+    M = mats["M"][free][:, free].tocsc()
+    C = mats["C"][free][:, free].tocsc()
+
+    def boundary(nodes_and_extra):
+        nodes, extra = nodes_and_extra
+        if nodes is None:
+            return np.zeros(0, int)
+        d = np.concatenate([(3 * np.asarray(nodes)[:, None] + np.arange(3)).ravel(), np.asarray(extra, int)])
+        d = index[d]
+        return d[d >= 0]
+
+    extra_mass = None
+    if extra_mass_dofs is not None and len(extra_mass_dofs):
+        e = index[np.asarray(extra_mass_dofs)]
+        e = e[e >= 0]
+        P = sp.csr_matrix((np.ones(e.size), (e, e)), shape=(free.size, free.size))
+        extra_mass = (P @ M @ P).tocsr()
+    fam = rail_family_operators(piece, rail_M, free, extra_mass)
+    R, xs = crown_output_rows(piece, free)
+    comp = cms.Component(K=K, M=M, C=C, left=boundary(left_nodes), right=boundary(right_nodes), outputs=R, family_mass=fam)
+    return comp, xs
+
+
+class SolidChainModel:
+    """A CMS-reduced solid chain, used by the studies like an FEModel (SI; see module docstring).
+
+    ``K``, ``M``, ``C`` (csr, reduced coordinates), ``loss_factor``,
+    ``positions_m``, ``info``. Responses are read on the railhead crown line
+    (``where="head_top"``) at any x, linearly interpolated between stations.
+    """
+
+    def __init__(self, name, chain: cms.Chain, pieces_outputs, station_x_m, loss_factor, positions_m, half, info, fine_zone_m=None, origin_x_m=0.0):
+        self.name = name
+        self.chain = chain
+        self.K = sp.csr_matrix(chain.K)
+        self.M = sp.csr_matrix(chain.M)
+        self.C = sp.csr_matrix(chain.C)
+        self.loss_factor = float(loss_factor)
+        self.positions_m = np.asarray(positions_m, float)
+        self.half = bool(half)
+        self.info = dict(info)
+        # Station table: global x, owning piece, local output row base.
+        xs, owner, base = [], [], []
+        for j, x in enumerate(station_x_m):
+            start = 1 if j > 0 else 0  # the shared cut station is taken from the left piece
+            for k in range(start, len(x)):
+                xs.append(x[k])
+                owner.append(j)
+                base.append(3 * k)
+        self.station_x_m = np.asarray(xs)
+        self._owner = np.asarray(owner)
+        self._base = np.asarray(base)
+        self._outputs = pieces_outputs
+        self.rail_node_x_m = self.station_x_m
+        self.fine_zone_m = fine_zone_m or (float(xs[0]), float(xs[-1]))
+        self.origin_x_m = float(origin_x_m)
+        self.dof_family = None
+        self.rail_offsets_m = {"head_top": 0.0}
+
+    @property
+    def n(self) -> int:
+        return self.K.shape[0]
+
+    @property
+    def rail_x_range_m(self) -> tuple[float, float]:
+        return float(self.station_x_m[0]), float(self.station_x_m[-1])
+
+    def displacement_operator(self, x_m, direction: str, where: str = "head_top") -> sp.csr_matrix:
+        """Rows (len(x), n) giving the railhead crown displacement in ``direction`` at ``x_m`` (m)."""
+        if direction not in _DIRS:
+            raise ValueError(f"direction must be x, y or z, got {direction!r}")
+        if where != "head_top":
+            raise ValueError("solid fidelity reads responses on the railhead crown line only (where='head_top')")
+        x = np.atleast_1d(np.asarray(x_m, float))
+        xs = self.station_x_m
+        if np.any(x < xs[0] - 1e-9) or np.any(x > xs[-1] + 1e-9):
+            raise ValueError(f"x_m outside the rail ({xs[0]:g} .. {xs[-1]:g} m)")
+        d = _DIRS[direction]
+        e = np.clip(np.searchsorted(xs, x, side="right") - 1, 0, xs.size - 2)
+        t = np.clip((x - xs[e]) / (xs[e + 1] - xs[e]), 0.0, 1.0)
+        rows, cols, vals = [], [], []
+        for p in range(x.size):
+            for s, w in ((e[p], 1 - t[p]), (e[p] + 1, t[p])):
+                if w == 0:
+                    continue
+                j = self._owner[s]
+                local = self._outputs[j][self._base[s] + d]
+                idx = self.chain.index[j]
+                rows.append(np.full(idx.size, p))
+                cols.append(idx)
+                vals.append(w * local)
+        return sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(x.size, self.n))
+
+    def readout_operator(self, direction: str) -> sp.csr_matrix:
+        return self.displacement_operator(self.positions_m, direction, "head_top")
+
+    def modal_analysis(self, fmax_hz: float, progress: Callable[[float, str], None] | None = None):
+        """All chain modes up to ``fmax_hz`` (dense solver), as a :class:`~railcorr.solvers.modal.ModalResult`."""
+        from ..solvers.modal import ModalResult
+
+        if progress:
+            progress(0.0, "eigen")
+        freq, vecs, fr, rigid = cms.chain_modes(self.chain, fmax_hz)
+        big = np.argmax(np.abs(vecs), axis=0) if vecs.size else np.zeros(0, int)
+        if vecs.size:
+            vecs = vecs * np.sign(vecs[big, np.arange(vecs.shape[1])])
+        families = [FAMILY_NAMES[i] for i in np.argmax(fr, axis=1)] if fr.size else []
+        check = dict(method="dense eigensolver on the CMS-reduced chain", reduced_dof_count=int(self.n), found=int(freq.size), ok=True)
+        if progress:
+            progress(1.0, "eigen")
+        return ModalResult(freq, vecs, families, fr, check, rigid)
+
+    def summary_info(self) -> dict[str, Any]:
+        out = dict(self.info)
+        out.setdefault("dof_count", int(self.n))
+        return out
+
+
+def mass_lumped_vector(M) -> np.ndarray:
+    return np.asarray(M.sum(axis=1)).ravel()

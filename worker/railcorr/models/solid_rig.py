@@ -1,0 +1,226 @@
+"""The ``paper-rig`` preset in solid fidelity: a hex8 rig rail on the beam I-beam, reduced by CMS.
+
+Model (paper 2.3, Fig. 5d; SI units):
+
+* rail: hex8 (incompatible modes) on a gmsh quad mesh of the rig rail
+  polygon (``data/rig_rail.json``), full section by default (the hammer
+  tests excite y too), stations at most ``solid_station_spacing_m`` apart;
+* I-beam: the same Timoshenko beam as in beam fidelity
+  (:mod:`railcorr.models.rig`: IPE 200 estimate, 20 mm elements, bottom
+  flange on stiff supports);
+* constraints: each fastening is the track's 3 x 4 pattern at 1/5 scale
+  (columns at the fastening and +-:data:`RIG_COLUMN_SPACING_M`, rows at
+  ``ROW_Y_M / 5`` across the 28 mm foot) on foot-bottom nodes, each a
+  spring-damper in x, y and z to the I-beam's top flange (rigid offset from
+  the beam node), per-fastening values of :data:`railcorr.models.rig.CONSTRAINT_TYPES`
+  / 12; type 5 (steel plate, clip 2, "rail bottom nodes fixed", paper
+  4.1.4): every foot-bottom node above the plate (within the outer columns)
+  tied to the flange in x, y and z by a penalty spring of
+  :data:`~railcorr.fe.assembly.RIGID_PENALTY_N_PER_M`; type 1: two
+  styrofoam blocks near the rail ends, the same pattern.
+
+The rail's pattern size along x is not given by the paper; 1/5 of the
+track's 0.14 m seat is an assumption (docs/solid.md).
+
+Reduction: the rail and beam are cut midway between fastenings; each bay
+is a Craig-Bampton component whose cut dofs are the rail section's nodes
+and the beam node there; identical bays are reduced once; every cut's
+boundary is reduced to ``solid_interface_modes`` characteristic constraint
+modes (:mod:`railcorr.solvers.cms`).
+"""
+
+from __future__ import annotations
+
+from typing import Callable
+
+import numpy as np
+import scipy.sparse as sp
+
+from ..fe.assembly import RIGID_PENALTY_N_PER_M, Material, Structure
+from ..fe.sections import IPE200, i_beam_section
+from ..fe.solid_mesh import extrude
+from ..schema import RigModel
+from ..solvers import cms
+from .common import add_rail
+from .rig import BEAM_ELEMENT_LENGTH_M, BEAM_SUPPORT_N_PER_M, STYROFOAM_INSET_M, constraint_values, layout
+from .solid_chain import Piece, SolidChainModel, finish_component, section_mesh, stations
+
+#: Half-length of the rig's fastening pattern along x, m: 1/5 of the track's
+#: 0.07 m column spacing (assumption, see the module docstring).
+RIG_COLUMN_SPACING_M = 0.014
+#: Rows across the rig foot (1/5 of the track's rows), m.
+RIG_ROW_Y_M = np.array([-0.0525, -0.0175, 0.0175, 0.0525]) / 5.0
+
+
+def _beam_point_weights(rx: float, ry: float, rz: float, d: int) -> list[tuple[int, float]]:
+    """(local beam dof, weight) of a point at offset (rx, ry, rz) from the beam node, direction d.
+
+    Small rotations: u_p = u + theta x r with the beam dofs (u, v, w, theta_x, theta_y, theta_z).
+    """
+    if d == 0:
+        return [(0, 1.0), (4, rz), (5, -ry)]
+    if d == 1:
+        return [(1, 1.0), (5, rx), (3, -rz)]
+    return [(2, 1.0), (3, ry), (4, -rx)]
+
+
+def build_bay(spec: RigModel, section, x0_m: float, x1_m: float, supports_m, values, left: bool, right: bool, last: bool):
+    """One bay [x0, x1] (global x, m) of rail and I-beam with the fastenings in ``supports_m``."""
+    half = spec.solid_half_section
+    a = RIG_COLUMN_SPACING_M
+    cols_all = [c + np.array([-a, 0.0, a]) for c in supports_m]
+    required = np.concatenate(cols_all) if cols_all else np.zeros(0)
+    x = stations(x0_m, x1_m, required, spec.solid_station_spacing_m)
+    mesh = extrude(section, x)
+    rail_K, rail_M = mesh.assemble(spec.young_modulus_pa, spec.poisson_ratio, spec.density_kg_per_m3)
+    scale = 2.0 if half else 1.0
+    rail_K, rail_M = scale * rail_K, scale * rail_M
+    piece = Piece(mesh, section, half)
+    ns = len(section.nodes_yz_m)
+    yz = section.nodes_yz_m
+    foot = np.flatnonzero(np.abs(yz[:, 1]) < 1e-9)
+    rows_y = RIG_ROW_Y_M[RIG_ROW_Y_M > 0] if half else RIG_ROW_Y_M
+    row_nodes = np.array([foot[np.argmin(np.abs(yz[foot, 0] - y))] for y in rows_y])
+    if half:
+        piece.fixed.update((3 * np.flatnonzero(np.abs(mesh.nodes_xyz_m[:, 1]) < 1e-9) + 1).tolist())
+
+    # The I-beam piece (beam fidelity's element), its centroid half its depth below the rail foot.
+    half_depth = 0.5 * IPE200["depth_m"]
+    xb = stations(x0_m, x1_m, supports_m, BEAM_ELEMENT_LENGTH_M)
+    s = Structure()
+    material = Material(spec.young_modulus_pa, spec.poisson_ratio, spec.density_kg_per_m3)
+    beam = add_rail(s, xb, i_beam_section(spec.poisson_ratio), material, z_m=-half_depth)
+    owned = (xb < x1_m - 1e-9) | last  # support springs of a cut node belong to the bay on its right
+    quarter = 0.25 * IPE200["width_m"]
+    for y in (-quarter, quarter):
+        for d in range(3):
+            s.add_springs(beam[owned], (0.0, y, -half_depth), -1, np.zeros(3), d, BEAM_SUPPORT_N_PER_M / 2)
+    if half:
+        s.fix(beam, [1, 3, 5])  # symmetric motion only
+    Kb, Mb, Cb, free_b = s.assemble()
+    bdofs = piece.add_extra(free_b.size)
+    bindex = -np.ones(6 * len(xb), int)
+    bindex[free_b] = bdofs
+    for which, mat in (("K", Kb), ("M", Mb), ("C", Cb)):
+        coo = sp.coo_matrix(mat)
+        piece.add(which, bdofs[coo.row], bdofs[coo.col], coo.data)
+
+    per_point = (2.0 if half else 1.0) / (3 * RIG_ROW_Y_M.size)
+    names = ("longitudinal", "lateral", "vertical")
+    for c in supports_m:
+        nb = int(np.argmin(np.abs(xb - c)))
+        if values["vertical"][0] is None:
+            # Type 5: every foot-bottom node above the plate tied to the flange.
+            ks = np.flatnonzero((x >= c - a - 1e-9) & (x <= c + a + 1e-9))
+            points = [(k, node) for k in ks for node in foot]
+            stiff = {d: (RIGID_PENALTY_N_PER_M, 0.0) for d in range(3)}
+        else:
+            ks = [int(np.argmin(np.abs(x - cx))) for cx in c + np.array([-a, 0.0, a])]
+            points = [(k, node) for k in ks for node in row_nodes]
+            stiff = {d: (values[names[d]][0] * per_point, values[names[d]][1] * per_point) for d in range(3)}
+        for k, node in points:
+            for d in range(3):
+                if half and d == 1 and abs(yz[node, 0]) < 1e-9:
+                    continue
+                rx, ry = x[k] - xb[nb], yz[node, 0]
+                dofs = [3 * (node + k * ns) + d]
+                w = [1.0]
+                for local, wt in _beam_point_weights(rx, ry, half_depth, d):
+                    bd = bindex[6 * nb + local]
+                    if bd >= 0 and wt != 0.0:
+                        dofs.append(bd)
+                        w.append(-wt)
+                piece.add_spring(dofs, w, *stiff[d])
+    b_first = bindex[np.arange(6)]
+    b_last = bindex[6 * (len(xb) - 1) + np.arange(6)]
+    first = (np.arange(ns), b_first[b_first >= 0]) if left else (None, [])
+    lastb = (np.arange(ns) + (len(x) - 1) * ns, b_last[b_last >= 0]) if right else (None, [])
+    return finish_component(piece, rail_K, rail_M, first, lastb, extra_mass_dofs=bdofs)
+
+
+def build_solid_rig(spec: RigModel, progress: Callable[[float, str], None] | None = None) -> SolidChainModel:
+    """Mesh, reduce (cached) and chain the solid ``paper-rig`` (module docstring)."""
+    from ..cache import cached_arrays
+
+    report = progress or (lambda f, p: None)
+    lay = layout(spec)
+    length = lay["length_m"]
+    values = constraint_values(spec)
+    cons = lay["constraints_m"]
+    supports = np.array([STYROFOAM_INSET_M, length - STYROFOAM_INSET_M]) if values.get("ends_only") else cons
+    cuts = 0.5 * (cons[:-1] + cons[1:])
+    bounds = np.concatenate([[0.0], cuts, [length]])
+    nbay = bounds.size - 1
+    report(0.0, "meshing")
+    holder = {}
+
+    def get_section():
+        if "s" not in holder:
+            holder["s"] = section_mesh("rig_rail", spec.solid_half_section, spec.solid_section_edge_m, RIG_ROW_Y_M)
+        return holder["s"]
+
+    base = spec.model_dump(mode="json")
+    base.pop("loss_factor", None)
+    vals_json = {k: (list(v) if isinstance(v, tuple) else v) for k, v in values.items()}
+    reduced = {}
+    sig_of, spans = [], []
+    for j in range(nbay):
+        x0, x1 = bounds[j], bounds[j + 1]
+        inside = supports[((supports >= x0 - 1e-12) & (supports < x1 - 1e-12)) | ((j == nbay - 1) & (np.abs(supports - x1) < 1e-12))]
+        sig_of.append((round(x1 - x0, 12), tuple(round(v - x0, 12) for v in inside), j > 0, j < nbay - 1, j == nbay - 1))
+        spans.append((x0, x1, inside))
+    # The first bay with two cuts (else the first bay) chooses the cut basis;
+    # every other bay reuses it, so all cuts share one basis.
+    order = sorted(range(nbay), key=lambda j: (not (sig_of[j][2] and sig_of[j][3]), j))
+    psi = None
+    for j in order:
+        sig = sig_of[j]
+        if sig in reduced:
+            continue
+        report(0.05 + 0.75 * len(reduced) / 3.0, "span reduction")
+        x0, x1, inside = spans[j]
+        if psi is None:
+            interface = cms.characteristic_modes(spec.solid_interface_modes)
+        else:
+            interface = (psi if j > 0 else None, psi if j < nbay - 1 else None)
+
+        def compute(x0=x0, x1=x1, inside=inside, j=j, interface=interface):
+            comp, xs = build_bay(spec, get_section(), x0, x1, inside, values, j > 0, j < nbay - 1, j == nbay - 1)
+            out = cms.craig_bampton(comp, spec.solid_fixed_interface_hz, interface=interface)
+            out["stations_from_start_m"] = xs - x0
+            return out
+
+        key = dict(base, values=vals_json, bay=list(sig[:1]) + [list(sig[1])] + list(sig[2:]), chooser=psi is None)
+        reduced[sig] = cached_arrays("solid-rig-cb", key, compute)
+        if psi is None:
+            psi = reduced[sig]["psi_right"] if j < nbay - 1 else reduced[sig]["psi_left"]
+    report(0.8, "chain")
+    pieces = [reduced[sig_of[j]] for j in range(nbay)]
+    xs = [bounds[j] + pieces[j]["stations_from_start_m"] for j in range(nbay)]
+    chain = cms.assemble_chain(pieces)
+    info = dict(
+        preset="paper-rig",
+        fidelity="solid",
+        rail_length_m=float(length),
+        constraint_type=int(spec.constraint),
+        custom_constraint=spec.custom_constraint is not None,
+        constraint_positions_m=[float(v) for v in supports],
+        constraint_per_fastening={k: (list(v) if isinstance(v, tuple) else v) for k, v in values.items()},
+        solid=dict(
+            section="half (symmetry plane y = 0)" if spec.solid_half_section else "full",
+            section_edge_m=spec.solid_section_edge_m,
+            station_spacing_m=spec.solid_station_spacing_m,
+            pattern_column_spacing_m=RIG_COLUMN_SPACING_M,
+            bay_count=int(nbay),
+            distinct_bays=len(reduced),
+            fixed_interface_hz=spec.solid_fixed_interface_hz,
+            bay_fixed_interface_modes=[int(reduced[s]["sizes"][0]) for s in sig_of],
+            interface_modes=int(spec.solid_interface_modes),
+            reduced_dof_count=int(chain.K.shape[0]),
+            full_dof_equivalent=int(sum(int(reduced[s]["sizes"][3]) for s in sig_of)),
+        ),
+        sources="docs/solid.md",
+    )
+    model = SolidChainModel("paper-rig", chain, [p["outputs"] for p in pieces], xs, spec.loss_factor, lay["positions_m"], spec.solid_half_section, info)
+    report(1.0, "chain")
+    return model

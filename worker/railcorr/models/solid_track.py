@@ -1,0 +1,225 @@
+"""The ``paper-track`` preset in solid fidelity: a hex8 54E1 rail reduced by component mode synthesis.
+
+Model (paper 2.1.1, Fig. 3c; physics brief sec. 2; SI units):
+
+* rail: hex8 solid with incompatible modes (:mod:`railcorr.fe.hex8`) on a
+  gmsh quad mesh of the 54E1 section (edge ``solid_section_edge_m``),
+  extruded through stations at most ``solid_station_spacing_m`` apart; by
+  default the half section ``y >= 0`` with the symmetry plane (v = 0 on
+  y = 0): this keeps the longitudinal and vertical motion and drops lateral
+  bending and torsion (and the 1/40 inclination, which the beam also
+  ignores); stiffness and mass of the half are doubled, so responses are
+  those of the whole rail under a load on its centre line;
+* fastening at every sleeper: the paper's 3 x 4 pattern (columns at the seat
+  centre and +-:data:`~railcorr.models.track.COLUMN_SPACING_M`, rows at
+  :data:`~railcorr.models.track.ROW_Y_M` across the foot) on foot-bottom
+  nodes (polygon vertices, so the mesh has nodes there):
+
+  - vertical: a spring-damper from each pattern node to the sleeper,
+    ``pad_vertical_*`` / 12;
+  - lateral: the foot-bottom node on the centre line of each column held
+    in y (the beam's "rigid at every column"; on the half section it lies
+    on the symmetry plane, which holds it already);
+  - longitudinal, per ``longitudinal``: ``degraded`` / ``nominal``: u = 0 on
+    every foot-bottom node of the central column / of the three columns
+    (the paper's "rigid" column of rail nodes; the solid itself gives it the
+    finite stiffness that beam fidelity lumps into
+    ``rigid_column_stiffness_n_per_m``, which is not used here);
+    ``type-III``: u = 0 on every foot-bottom node above the seat (within the
+    outer columns); ``type-I``, ``type-II``, custom: springs on the 12
+    pattern nodes, per-fastening values / 12;
+
+* sleepers: rigid bodies (w and pitch) on two ballast spring-dampers, as in
+  beam fidelity (:mod:`railcorr.models.track`).
+
+Reduction (:mod:`railcorr.solvers.cms`): the rail is cut at every mid-span;
+each sleeper with its half spans is a component. The interior ones are
+identical, so one Craig-Bampton reduction (fixed-interface modes up to
+``solid_fixed_interface_hz``) serves them all; the two end pieces (free rail
+end, overhang) are reduced separately. Each cut's boundary dofs are reduced
+to ``solid_interface_modes`` characteristic constraint modes of the cut
+between two interior spans. Reduced pieces are cached on disk
+(:func:`railcorr.cache.cached_arrays`).
+"""
+
+from __future__ import annotations
+
+from typing import Callable
+
+import numpy as np
+
+from ..schema import TrackModel
+from ..solvers import cms
+from ..track_layout import layout
+from .solid_chain import Piece, SolidChainModel, finish_component, section_mesh, stations
+from ..fe.solid_mesh import extrude
+
+#: Fastening pattern (shared with beam fidelity).
+COLUMN_SPACING_M = 0.07
+ROW_Y_M = np.array([-0.0525, -0.0175, 0.0175, 0.0525])
+BALLAST_LEVER_M = 0.1
+SLEEPER_WIDTH_M = 0.25
+SLEEPER_DEPTH_M = 0.2
+
+
+def _lon_values(lon):
+    from .track import TYPE_I, TYPE_II
+
+    if isinstance(lon, str):
+        return {"type-I": TYPE_I, "type-II": TYPE_II}.get(lon)
+    return lon
+
+
+def build_piece(spec: TrackModel, section, x0_m: float, x1_m: float, seat_m: float, left: bool, right: bool):
+    """One sleeper with its rail piece [x0, x1] (global x, m); ``left`` / ``right``: a cut there."""
+    half = spec.solid_half_section
+    cols = seat_m + np.array([-COLUMN_SPACING_M, 0.0, COLUMN_SPACING_M])
+    cols = cols[(cols >= x0_m - 1e-9) & (cols <= x1_m + 1e-9)]
+    x = stations(x0_m, x1_m, cols, spec.solid_station_spacing_m)
+    mesh = extrude(section, x)
+    rail_K, rail_M = mesh.assemble(spec.young_modulus_pa, spec.poisson_ratio, spec.density_kg_per_m3)
+    scale = 2.0 if half else 1.0
+    rail_K, rail_M = scale * rail_K, scale * rail_M
+    piece = Piece(mesh, section, half)
+    ns = len(section.nodes_yz_m)
+    yz = section.nodes_yz_m
+    foot = np.flatnonzero(np.abs(yz[:, 1]) < 1e-9)
+    rows_y = ROW_Y_M[ROW_Y_M > 0] if half else ROW_Y_M
+    row_nodes = np.array([foot[np.argmin(np.abs(yz[foot, 0] - y))] for y in rows_y])
+    centre = foot[np.argmin(np.abs(yz[foot, 0]))]
+    if half:
+        piece.fixed.update((3 * np.flatnonzero(np.abs(mesh.nodes_xyz_m[:, 1]) < 1e-9) + 1).tolist())
+    kcol = [int(np.argmin(np.abs(x - c))) for c in cols]
+    # Per-fastening value over the 12 points; on the doubled half section each
+    # of its 6 points stands for itself and its mirror image.
+    per_point = (2.0 if half else 1.0) / (3 * ROW_Y_M.size)
+    sl = piece.add_extra(2)  # sleeper w (m), pitch theta_y (rad)
+    ws, th = sl
+    for k, c in zip(kcol, cols):
+        dx = c - seat_m
+        for node in row_nodes:
+            dof = 3 * (node + k * ns) + 2
+            # pad: rail foot w minus the sleeper top point's w_s - dx theta
+            piece.add_spring([dof, ws, th], [1.0, -1.0, dx], spec.pad_vertical_stiffness_n_per_m * per_point, spec.pad_vertical_damping_ns_per_m * per_point)
+        piece.fixed.add(3 * (centre + k * ns) + 1)  # lateral: rigid at the column
+    for lever in (-BALLAST_LEVER_M, BALLAST_LEVER_M):
+        piece.add_spring([ws, th], [1.0, -lever], spec.ballast_stiffness_n_per_m / 2, spec.ballast_damping_ns_per_m / 2)
+    pitch = spec.sleeper_mass_kg * (SLEEPER_WIDTH_M**2 + SLEEPER_DEPTH_M**2) / 12.0
+    piece.add("M", [ws, th], [ws, th], [spec.sleeper_mass_kg, pitch])
+    lon = spec.longitudinal
+    if lon in ("degraded", "nominal"):
+        use = [k for k, c in zip(kcol, cols) if lon == "nominal" or abs(c - seat_m) < 1e-9]
+        for k in use:
+            piece.fixed.update((3 * (foot + k * ns)).tolist())
+    elif lon == "type-III":
+        lo, hi = seat_m - COLUMN_SPACING_M - 1e-9, seat_m + COLUMN_SPACING_M + 1e-9
+        for k in np.flatnonzero((x >= lo) & (x <= hi)):
+            piece.fixed.update((3 * (foot + k * ns)).tolist())
+    else:
+        vals = _lon_values(lon)
+        for k in kcol:
+            for node in row_nodes:
+                piece.add_spring([3 * (node + k * ns)], [1.0], vals.stiffness_n_per_m * per_point, vals.damping_ns_per_m * per_point)
+    first = (np.arange(ns), []) if left else (None, [])
+    last = (np.arange(ns) + (len(x) - 1) * ns, []) if right else (None, [])
+    return finish_component(piece, rail_K, rail_M, first, last, extra_mass_dofs=sl)
+
+
+def _key(spec: TrackModel, role: str, x0: float, x1: float, seat: float) -> dict:
+    d = spec.model_dump(mode="json")
+    for k in ("span_count", "element_length_m", "coarse_element_length_m", "rigid_column_stiffness_n_per_m", "loss_factor"):
+        d.pop(k, None)
+    d.update(role=role, piece_length_m=round(x1 - x0, 12), seat_from_start_m=round(seat - x0, 12))
+    return d
+
+
+def _to_arrays(comp_dict):
+    return {k: np.asarray(v) for k, v in comp_dict.items()}
+
+
+def build_solid_track(spec: TrackModel, progress: Callable[[float, str], None] | None = None) -> SolidChainModel:
+    """Mesh, reduce (cached) and chain the solid ``paper-track`` (module docstring)."""
+    from ..cache import cached_arrays
+
+    report = progress or (lambda f, p: None)
+    lay = layout(spec)
+    sleepers = lay["sleepers_m"]
+    length = lay["length_m"]
+    cuts = 0.5 * (sleepers[:-1] + sleepers[1:])
+    bounds = np.concatenate([[0.0], cuts, [length]])
+    report(0.0, "meshing")
+    section = None
+
+    def get_section():
+        nonlocal section
+        if section is None:
+            section = section_mesh("54E1", spec.solid_half_section, spec.solid_section_edge_m, ROW_Y_M)
+        return section
+
+    def reduced(role, j, interface):
+        x0, x1, seat = bounds[j], bounds[j + 1], sleepers[j]
+        left, right = j > 0, j < sleepers.size - 1
+
+        def compute():
+            comp, xs = build_piece(spec, get_section(), x0, x1, seat, left, right)
+            out = cms.craig_bampton(comp, spec.solid_fixed_interface_hz, interface=interface(left, right))
+            out["stations_from_start_m"] = xs - x0
+            return out
+
+        return cached_arrays("solid-track-cb", _key(spec, role, x0, x1, seat), compute)
+
+    report(0.05, "span reduction")
+    mid = sleepers.size // 2
+    # The interior span chooses the cut basis (characteristic constraint
+    # modes of the cut between two interior spans); the end pieces reuse it.
+    span = reduced("interior", mid, lambda left, right: cms.characteristic_modes(spec.solid_interface_modes))
+    psi = span["psi_right"]
+    report(0.5, "span reduction")
+    given = lambda left, right: (psi if left else None, psi if right else None)  # noqa: E731
+    ends = {0: reduced("end-left", 0, given), sleepers.size - 1: reduced("end-right", sleepers.size - 1, given)}
+    report(0.8, "chain")
+    pieces, xs = [], []
+    for j in range(sleepers.size):
+        pc = ends.get(j, span)
+        pieces.append(pc)
+        xs.append(bounds[j] + pc["stations_from_start_m"])
+    chain = cms.assemble_chain(pieces)
+    report(0.95, "chain")
+    m_span = int(span["sizes"][0])
+    info = dict(
+        preset="paper-track",
+        fidelity="solid",
+        rail_length_m=float(length),
+        sleeper_count=int(sleepers.size),
+        sleepers_m=[float(v) for v in sleepers],
+        position_spacing_m=float(lay["position_spacing_m"]),
+        longitudinal=spec.longitudinal if isinstance(spec.longitudinal, str) else spec.longitudinal.model_dump(),
+        solid=dict(
+            section="half (symmetry plane y = 0)" if spec.solid_half_section else "full",
+            section_edge_m=spec.solid_section_edge_m,
+            station_spacing_m=spec.solid_station_spacing_m,
+            section_node_count=int(len(get_section().nodes_yz_m)) if section is not None else None,
+            span_full_dof_count=int(span["sizes"][3]),
+            span_fixed_interface_modes=m_span,
+            fixed_interface_hz=spec.solid_fixed_interface_hz,
+            cut_boundary_dof_count=int(span["sizes"][1]),
+            interface_modes=int(psi.shape[1]),
+            reduced_dof_count=int(chain.K.shape[0]),
+            full_dof_equivalent=int(sum(int(b["sizes"][3]) for b in [ends.get(j, span) for j in range(sleepers.size)])),
+        ),
+        sources="docs/solid.md",
+    )
+    model = SolidChainModel(
+        "paper-track",
+        chain,
+        [p["outputs"] for p in pieces],
+        xs,
+        spec.loss_factor,
+        lay["positions_m"],
+        spec.solid_half_section,
+        info,
+        fine_zone_m=lay["fine_zone_m"],
+        origin_x_m=lay["origin_m"],
+    )
+    report(1.0, "chain")
+    return model

@@ -1,0 +1,358 @@
+"""Component mode synthesis: Craig-Bampton components, interface reduction, chain assembly.
+
+A long solid rail is a chain of nearly identical pieces (sleeper spans of
+the track, constraint bays of the rig). Each piece (a :class:`Component`) is
+reduced once by the Craig-Bampton method (Craig & Bampton, AIAA J. 6, 1968;
+Craig & Kurdila, *Fundamentals of Structural Dynamics*, 2006, ch. 19):
+
+* the component's dofs split into boundary dofs ``b`` (the cut sections at
+  its ends, ``left`` at min x and ``right`` at max x) and interior dofs
+  ``i``;
+* constraint modes ``Phi_c = -K_ii^-1 K_ib`` (the static shape of a unit
+  motion of each boundary dof) and fixed-interface normal modes ``Phi_m``
+  of ``(K_ii, M_ii)`` up to a cut-off frequency (at least twice the band);
+* ``u = T [q_m; u_b]`` with ``T = [[Phi_m, Phi_c], [0, I]]``.
+
+The boundary dofs of one cut (a few hundred on a solid section) are then
+reduced to a few tens of *characteristic constraint modes* (Castanier,
+Tan & Pierre, AIAA J. 39, 2001): the lowest eigenvectors ``Psi`` of the
+Craig-Bampton boundary matrices of the two pieces meeting at the cut,
+``(K_bb^L + K_bb^R) psi = lambda (M_bb^L + M_bb^R) psi``, and
+``u_b = Psi p`` at that cut. For a chain of identical spans one ``Psi``
+serves every cut.
+
+Reduced coordinates of a component: ``[q_m (m), p_left (n_l), p_right
+(n_r)]``. The chain shares ``p`` between neighbours (the cut's dofs are the
+same physical dofs), so the assembled matrices are small and dense and are
+solved with a dense symmetric eigensolver.
+
+Everything is SI (N/m, kg, N s/m; frequencies Hz). The reduced arrays of a
+component are plain numpy arrays (a dict), so they can be cached on disk.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+import scipy.linalg as sla
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from ..fe.model import FAMILY_NAMES
+
+
+@dataclass
+class Component:
+    """One piece of a chain on its free dofs (SI).
+
+    ``K``, ``M``, ``C`` sparse (n, n); ``left`` / ``right`` boundary dof
+    indices (ordered so that ``right`` of one piece and ``left`` of the next
+    list the same physical dofs in the same order; empty at a free end);
+    ``outputs`` sparse rows (p, n) that are carried into the reduced
+    coordinates (read-out points); ``family_mass`` per name of
+    :data:`FAMILY_NAMES` a sparse (n, n) matrix, or a pair ``(A, w)``
+    meaning ``A^T diag(w) A``, whose quadratic form is the kinetic energy
+    (x 2 / omega^2) counted in that family.
+    """
+
+    K: sp.spmatrix
+    M: sp.spmatrix
+    C: sp.spmatrix
+    left: np.ndarray
+    right: np.ndarray
+    outputs: sp.spmatrix | None = None
+    family_mass: dict = field(default_factory=dict)
+
+    @property
+    def n(self) -> int:
+        return self.K.shape[0]
+
+
+def _sym(a):
+    return 0.5 * (a + a.T)
+
+
+def craig_bampton(
+    comp: Component,
+    cutoff_hz: float,
+    interface: Callable | tuple | None = None,
+    progress: Callable[[float, str], None] | None = None,
+) -> dict:
+    """Craig-Bampton reduction of ``comp`` with fixed-interface modes up to ``cutoff_hz``.
+
+    ``interface`` chooses the boundary basis applied before the (costly)
+    projection: None keeps every boundary dof (plain Craig-Bampton); a pair
+    ``(psi_left, psi_right)`` of (nb_side, c) arrays (None for the identity)
+    uses them; a callable ``f(K_ll, M_ll, K_rr, M_rr) -> (psi_left,
+    psi_right)`` gets the Craig-Bampton (Guyan) boundary blocks of each side
+    (None where the side is empty) and returns the bases (see
+    :func:`characteristic_modes`).
+
+    Returns a dict of arrays in coordinates ``[q_m, p_left, p_right]``:
+    ``K``, ``M``, ``C`` (r, r), ``outputs`` (p, r), ``family_<name>`` (r, r),
+    ``psi_left`` / ``psi_right`` (the bases used), ``fixed_interface_hz``
+    (m,) and ``sizes`` = (m, c_left, c_right, n_full).
+    """
+    n = comp.n
+    left = np.asarray(comp.left, int)
+    right = np.asarray(comp.right, int)
+    b = np.concatenate([left, right])
+    nl, nr = left.size, right.size
+    mask = np.ones(n, bool)
+    mask[b] = False
+    i = np.flatnonzero(mask)
+    K = sp.csr_matrix(comp.K)
+    M = sp.csr_matrix(comp.M)
+    Kii = K[i][:, i].tocsc()
+    Mii = M[i][:, i].tocsc()
+    if progress:
+        progress(0.0, "span reduction: constraint modes")
+    lu = spla.splu(Kii)
+    phic = -lu.solve(K[i][:, b].toarray()) if b.size else np.zeros((i.size, 0))
+
+    if callable(interface):
+        # Guyan boundary blocks of each side (only the diagonal blocks are needed).
+        blocks = []
+        for sl in (slice(0, nl), slice(nl, nl + nr)):
+            if sl.stop == sl.start:
+                blocks += [None, None]
+                continue
+            bs = b[sl]
+            pc = phic[:, sl]
+            kg = K[bs][:, bs].toarray() + K[bs][:, i] @ pc
+            mg = M[bs][:, bs].toarray() + M[bs][:, i] @ pc
+            mg = mg + mg.T - M[bs][:, bs].toarray() + pc.T @ (Mii @ pc)
+            blocks += [_sym(kg), _sym(mg)]
+        psi_l, psi_r = interface(*blocks)
+    elif interface is None:
+        psi_l, psi_r = None, None
+    else:
+        psi_l, psi_r = interface
+    psi_l = np.eye(nl) if psi_l is None else np.asarray(psi_l)
+    psi_r = np.eye(nr) if psi_r is None else np.asarray(psi_r)
+    B = sla.block_diag(psi_l, psi_r)  # (nb, c)
+    phic = phic @ B if b.size else phic
+    if progress:
+        progress(0.4, "span reduction: fixed-interface modes")
+    vals, vecs = _fixed_interface_modes(Kii, Mii, lu, cutoff_hz)
+    keep = vals > 0
+    vals, vecs = vals[keep], vecs[:, keep]
+    vecs = vecs / np.sqrt(np.einsum("ij,ij->j", vecs, Mii @ vecs))
+    m = vals.size
+    nc = B.shape[1]
+    r = m + nc
+    W = np.hstack([vecs, phic])  # interior part of T, (n_i, r)
+
+    def project(A):
+        # T = [[phi_m, phi_c B], [0, B]] in the order (i, b).
+        A = sp.csr_matrix(A)
+        Aii = A[i][:, i]
+        out = W.T @ (Aii @ W)
+        if b.size:
+            Aib = A[i][:, b] @ B
+            Abb = B.T @ (A[b][:, b] @ B)
+            cross = W.T @ Aib
+            out[:, m:] += cross
+            out[m:, :] += cross.T
+            out[m:, m:] += Abb
+        return _sym(out)
+
+    def rows(R):
+        R = sp.csr_matrix(R)
+        out = R[:, i] @ W
+        if b.size:
+            out[:, m:] += R[:, b] @ B
+        return out
+
+    if progress:
+        progress(0.8, "span reduction: projection")
+    out = {
+        "K": project(K),
+        "M": project(M),
+        "C": project(comp.C),
+        "fixed_interface_hz": np.sqrt(vals) / (2 * np.pi),
+        "psi_left": psi_l,
+        "psi_right": psi_r,
+        "sizes": np.array([m, psi_l.shape[1], psi_r.shape[1], n]),
+    }
+    out["outputs"] = rows(comp.outputs) if comp.outputs is not None else np.zeros((0, r))
+    for name in FAMILY_NAMES:
+        D = comp.family_mass.get(name)
+        if D is None:
+            out[f"family_{name}"] = np.zeros((r, r))
+        elif isinstance(D, tuple):
+            # Low-rank form A^T diag(w) A (A sparse rows, w weights).
+            AT = rows(D[0])
+            out[f"family_{name}"] = _sym(AT.T @ (np.asarray(D[1])[:, None] * AT))
+        else:
+            out[f"family_{name}"] = project(D)
+    if progress:
+        progress(1.0, "span reduction")
+    return out
+
+
+def _fixed_interface_modes(Kii, Mii, lu, cutoff_hz: float):
+    """Every eigenpair of (K_ii, M_ii) below ``cutoff_hz``, by shift-invert Lanczos at 0 with the LU at hand.
+
+    The clamped interfaces make K_ii positive definite (a component with a
+    free end is held by its cut), so sigma = 0 needs no other factor; the
+    number asked for doubles until the largest one found lies above the
+    cut-off (ARPACK returns the eigenvalues nearest sigma, so all below it
+    are then present).
+    """
+    n = Kii.shape[0]
+    lam_cut = (2 * np.pi * cutoff_hz) ** 2
+    op = spla.LinearOperator((n, n), matvec=lu.solve, dtype=float)
+    v0 = np.random.default_rng(12345).standard_normal(n)
+    k = 24
+    while True:
+        k = min(k, n - 2)
+        vals, vecs = spla.eigsh(Kii, k=k, M=Mii, sigma=0.0, which="LM", OPinv=op, v0=v0, tol=1e-10)
+        order = np.argsort(vals)
+        vals, vecs = vals[order], vecs[:, order]
+        if vals[-1] > lam_cut or k >= n - 2:
+            break
+        k *= 2
+    keep = vals <= lam_cut
+    return vals[keep], vecs[:, keep]
+
+
+def characteristic_modes(count: int) -> Callable:
+    """An ``interface`` chooser for :func:`craig_bampton`: ``count`` characteristic constraint modes.
+
+    For a piece of a chain of identical pieces the cut joins this piece's
+    right side to the next one's left side, so the cut's boundary matrices
+    are ``K_rr + K_ll`` (and M likewise): their lowest ``count`` eigenvectors
+    (Castanier, Tan & Pierre 2001) serve both sides. A piece with one cut
+    uses that side alone.
+    """
+
+    def choose(k_ll, m_ll, k_rr, m_rr):
+        ks = [k for k in (k_ll, k_rr) if k is not None]
+        ms = [mm for mm in (m_ll, m_rr) if mm is not None]
+        if not ks:
+            return None, None
+        kc, mc = sum(ks), sum(ms)
+        c = int(min(count, kc.shape[0]))
+        _, psi = sla.eigh(_sym(kc), _sym(mc), subset_by_index=(0, c - 1))
+        return (psi if k_ll is not None else None), (psi if k_rr is not None else None)
+
+    return choose
+
+
+def interface_modes(left_piece: dict | None, right_piece: dict | None, count: int) -> np.ndarray:
+    """Characteristic constraint modes of the cut between two Craig-Bampton pieces.
+
+    ``left_piece`` contributes its right boundary, ``right_piece`` its left
+    one (either may be None). Returns ``Psi`` (nb, count), M-orthonormal
+    with respect to the summed boundary mass.
+    """
+    Kc = 0.0
+    Mc = 0.0
+    for piece, side in ((left_piece, "right"), (right_piece, "left")):
+        if piece is None:
+            continue
+        m, nl, nr, _ = (int(v) for v in piece["sizes"])
+        sl = slice(m, m + nl) if side == "left" else slice(m + nl, m + nl + nr)
+        Kc = Kc + piece["K"][sl, sl]
+        Mc = Mc + piece["M"][sl, sl]
+    nb = Kc.shape[0]
+    count = int(min(count, nb))
+    _, vecs = sla.eigh(_sym(Kc), _sym(Mc), subset_by_index=(0, count - 1))
+    return vecs
+
+
+def reduce_interfaces(piece: dict, psi_left: np.ndarray | None, psi_right: np.ndarray | None) -> dict:
+    """Apply interface bases to a Craig-Bampton piece: ``[q_m, Psi_l p_l, Psi_r p_r]``."""
+    m, nl, nr, nfull = (int(v) for v in piece["sizes"])
+    cl = psi_left if (nl and psi_left is not None) else np.eye(nl)
+    cr = psi_right if (nr and psi_right is not None) else np.eye(nr)
+    T = sla.block_diag(np.eye(m), cl, cr)
+    out = {k: v for k, v in piece.items()}
+    for key, val in piece.items():
+        if key in ("K", "M", "C") or key.startswith("family_"):
+            out[key] = _sym(T.T @ val @ T)
+    out["outputs"] = piece["outputs"] @ T
+    out["sizes"] = np.array([m, cl.shape[1], cr.shape[1], nfull])
+    return out
+
+
+@dataclass
+class Chain:
+    """Assembled reduced chain (SI): ``K``, ``M``, ``C`` dense (N, N); ``outputs`` (P, N).
+
+    ``offsets[j]`` is where component ``j``'s coordinates start in the
+    global vector (:func:`assemble_chain`), ``index[j]`` maps its local
+    reduced coordinates to global ones.
+    """
+
+    K: np.ndarray
+    M: np.ndarray
+    C: np.ndarray
+    outputs: np.ndarray
+    family_mass: dict
+    index: list
+    output_owner: np.ndarray
+
+
+def assemble_chain(pieces: list[dict]) -> Chain:
+    """Join interface-reduced pieces end to end (right of ``j`` = left of ``j + 1``)."""
+    index = []
+    nxt = 0
+    prev_right = None
+    for j, pc in enumerate(pieces):
+        m, nl, nr, _ = (int(v) for v in pc["sizes"])
+        if j > 0 and prev_right is not None and prev_right.size != nl:
+            raise ValueError(f"piece {j}: left interface has {nl} coordinates, the previous right {prev_right.size}")
+        modal = np.arange(nxt, nxt + m)
+        nxt += m
+        left = prev_right if (j > 0 and prev_right is not None) else np.arange(nxt, nxt + nl)
+        if j == 0:
+            nxt += nl
+        right = np.arange(nxt, nxt + nr)
+        nxt += nr
+        index.append(np.concatenate([modal, left, right]))
+        prev_right = right
+    N = nxt
+    K = np.zeros((N, N))
+    M = np.zeros((N, N))
+    C = np.zeros((N, N))
+    fam = {name: np.zeros((N, N)) for name in FAMILY_NAMES}
+    out_rows, owner = [], []
+    for j, (pc, idx) in enumerate(zip(pieces, index)):
+        ix = np.ix_(idx, idx)
+        K[ix] += pc["K"]
+        M[ix] += pc["M"]
+        C[ix] += pc["C"]
+        for name in FAMILY_NAMES:
+            fam[name][ix] += pc[f"family_{name}"]
+        o = pc["outputs"]
+        rows = np.zeros((o.shape[0], N))
+        rows[:, idx] = o
+        out_rows.append(rows)
+        owner.append(np.full(o.shape[0], j))
+    return Chain(K, M, C, np.vstack(out_rows), fam, index, np.concatenate(owner))
+
+
+def chain_modes(chain: Chain, fmax_hz: float, rigid_body_hz: float = 0.1):
+    """All modes of the chain up to ``fmax_hz`` by a dense symmetric eigensolver.
+
+    Returns ``(frequency_hz, shapes, energy_fractions, rigid_count)``; shapes
+    M-orthonormal in the reduced coordinates (which is M-orthonormal in the
+    physical ones, ``T^T M T`` being the reduced mass).
+    """
+    lam_max = (2 * np.pi * fmax_hz) ** 2
+    lam_min = -((2 * np.pi * 1.0) ** 2)
+    vals, vecs = sla.eigh(chain.K, chain.M, subset_by_value=(lam_min, lam_max), driver="gvx")
+    freq = np.sqrt(np.clip(vals, 0.0, None)) / (2 * np.pi)
+    rigid = freq < rigid_body_hz
+    freq, vecs = freq[~rigid], vecs[:, ~rigid]
+    fr = np.zeros((freq.size, len(FAMILY_NAMES)))
+    for c, name in enumerate(FAMILY_NAMES):
+        fr[:, c] = np.einsum("ij,ij->j", vecs, chain.family_mass[name] @ vecs)
+    fr = np.clip(fr, 0.0, None)
+    tot = fr.sum(axis=1, keepdims=True)
+    tot[tot == 0] = 1.0
+    return freq, vecs, fr / tot, int(rigid.sum())
