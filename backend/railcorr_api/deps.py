@@ -3,8 +3,8 @@
 Authentication, in this order: ``Authorization: Bearer TOKEN``; the
 ``railcorr_session`` cookie (``POST /api/session``); on downloads and event
 streams also a signed link (``?exp=&tid=&sig=``, see
-:mod:`railcorr_api.security`). The token is never taken from the URL unless
-``allow_query_token`` is set (deprecated).
+:mod:`railcorr_api.security`). The token is never taken from the URL
+(``?token=`` was removed: URLs end up in access logs and copied links).
 """
 
 from __future__ import annotations
@@ -62,8 +62,6 @@ def _resolve(request: Request, session: Session, *, allow_link: bool) -> ApiToke
             row = token_for_session(session, cookie)
         if row is None and allow_link and "sig" in request.query_params:
             row = verify_link(session, request.url.path, list(request.query_params.multi_items()))
-        if row is None and allow_link and rt.settings.allow_query_token and request.query_params.get("token"):
-            row = token_row(session, request.query_params["token"])
     if row is None:
         raise _unauthorized()
     if needs_touch(row):

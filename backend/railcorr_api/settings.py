@@ -109,10 +109,6 @@ class Settings(BaseSettings):
     cookie_secure: bool = Field(
         False, description="Mark the session cookie Secure (set it when the service is behind HTTPS)."
     )
-    allow_query_token: bool = Field(
-        True, description="Accept ?token= on downloads and event streams (deprecated: use the session cookie or a "
-        "signed link; it is redacted from the access log)."
-    )
     fault_point: str | None = Field(
         None,
         description="Tests only: 'kill-after-commit' makes the API SIGKILL itself between committing a submission "

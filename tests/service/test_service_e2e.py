@@ -12,6 +12,7 @@ import tempfile
 import time
 from pathlib import Path
 
+import httpx
 import numpy as np
 import pytest
 
@@ -29,8 +30,12 @@ def sse_events(svc, path: str, timeout_s: float = 180) -> list[dict]:
     """Every 'run' event of a run's stream until the server ends it (after a final state)."""
     events = []
     with svc.client() as c:
-        with c.stream("GET", path, params={"token": svc.token}, headers={"Authorization": ""},
-                      timeout=timeout_s) as r:
+        # A signed link, as a script that cannot set headers would use (no token in the URL).
+        link = c.post(path + "/link")
+        assert link.status_code == 200, link.text
+        url = link.json()["url"]
+        assert svc.token not in url
+        with c.stream("GET", url, headers={"Authorization": ""}, timeout=timeout_s) as r:
             assert r.status_code == 200, r.read()
             kind = None
             for line in r.iter_lines():
@@ -113,9 +118,15 @@ def test_hammer_frf_exports_as_uff58(service):
         item = c.get(f"/api/runs/{run['id']}/results/{name}").json()
         rec = np.asarray(item["arrays"]["receptance_m_per_n"]["re"]) + 1j * np.asarray(item["arrays"]["receptance_m_per_n"]["im"])
         freq = np.asarray(item["arrays"]["frequency_hz"])
-        uff = c.get(f"/api/runs/{run['id']}/results/{name}", params={"format": "uff", "token": service.token},
-                    headers={"Authorization": ""})
-        assert uff.status_code == 200
+        # The dashboard's way: the session cookie alone (no header, no token in the URL).
+        with httpx.Client(base_url=service.base_url, timeout=60) as browser:
+            assert browser.post("/api/session", json={"token": service.token}).status_code == 200
+            uff = browser.get(f"/api/runs/{run['id']}/results/{name}", params={"format": "uff"})
+            assert uff.status_code == 200
+            # ?token= is not accepted any more: tokens stay out of URLs and access logs.
+            browser.cookies.clear()
+            assert browser.get(f"/api/runs/{run['id']}/results/{name}",
+                               params={"format": "uff", "token": service.token}).status_code == 401
     with tempfile.TemporaryDirectory() as d:
         path = Path(d) / "frf.uff"
         path.write_bytes(uff.content)
