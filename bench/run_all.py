@@ -74,6 +74,10 @@ def summary(benchmarks: dict) -> dict:
         "api_frf_json_over_health_sqlite": get("api", "embedded", "latency_ratio_to_health_p50", "get_frf_json"),
         "queue_overhead_ratio_sqlite": get("api", "embedded", "queue", "queue_overhead_ratio"),
         "queue_overhead_ratio_postgres_redis": get("api", "team", "queue", "queue_overhead_ratio"),
+        "load_50_clients_errors_sqlite": get("load", "embedded", "errors"),
+        "load_50_clients_errors_postgres_redis": get("load", "team", "errors"),
+        "load_p95_over_health_p95_sqlite": get("load", "embedded", "p95_ratio_to_health"),
+        "load_p95_over_health_p95_postgres_redis": get("load", "team", "p95_ratio_to_health"),
     }
 
 

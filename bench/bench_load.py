@@ -1,0 +1,205 @@
+"""Load benchmark: 50 concurrent clients for 60 s on each deployment; 0 errors and p95 within 20 x health p95.
+
+For each deployment (embedded: SQLite + filesystem transport; team:
+PostgreSQL + Redis when they run on 127.0.0.1), this script fills a fresh
+archive with 500 runs (through the service layer) and one real small modal
+run computed by a worker, starts the API (uvicorn, one process, the default
+route threads and pool) and one worker, then runs ``CLIENTS`` clients
+concurrently for ``DURATION_S`` seconds. Each client repeats a mix of the
+dashboard's reads and a cached submission:
+
+* ``list``: ``GET /api/runs`` (a page of 50, newest first);
+* ``get``: ``GET /api/runs/{id}`` of a random archived run;
+* ``result_json``: ``GET /api/runs/{id}/results/{item}`` of the computed run;
+* ``cached_submit``: ``POST /api/runs`` with the computed run's spec (a cache
+  hit: a new row, no computation);
+* ``health``: ``GET /api/health`` — the same-run baseline.
+
+Every request has a 10 s client timeout; an error is any exception or
+non-2xx answer. The figures are p50/p95/max latency per kind (ms) and
+``p95_ratio_to_health`` = p95 / health p95 measured under the same load
+(dimensionless): the cost of each route in units of the bare round trip
+through the same server, comparable across machines. Goal: 0 errors and
+every ratio <= 20. The clients run in this process (asyncio, one
+connection each), on the same machine as the server: they take CPU from it,
+so the absolute times are pessimistic, the ratios less so.
+
+Writes ``bench/results/load.json``. Run: ``nice .venv/bin/python bench/bench_load.py``.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import json
+import os
+import random
+import shutil
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+import uuid
+from pathlib import Path
+
+import httpx
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _common import Report, ratio  # noqa: E402
+from bench_api import FILL, _pg_up, free_port, wait  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+BIN = Path(sys.executable).parent
+CLIENTS = int(os.environ.get("RAILCORR_BENCH_CLIENTS", "50"))
+DURATION_S = float(os.environ.get("RAILCORR_BENCH_DURATION_S", "60"))
+ARCHIVE_RUNS = 500
+RATIO_GOAL = 20.0
+SMALL_MODAL = {"kind": "modal", "model": {"preset": "paper-rig", "constraint": 3, "element_length_m": 0.02}, "fmax_hz": 2000}
+MIX = ["list", "get", "result_json", "cached_submit", "health"]
+
+
+def stats(samples_s: list[float]) -> dict:
+    if not samples_s:
+        return {"requests": 0}
+    ordered = sorted(samples_s)
+
+    def pick(q: float) -> float:
+        return ordered[min(len(ordered) - 1, int(round(q * (len(ordered) - 1))))]
+
+    return {"requests": len(ordered), "p50_ms": round(1000 * pick(0.5), 2), "p95_ms": round(1000 * pick(0.95), 2),
+            "max_ms": round(1000 * ordered[-1], 2)}
+
+
+async def load(base: str, token: str, run_ids: list[str], done_id: str, item: str) -> dict:
+    samples: dict[str, list[float]] = {k: [] for k in MIX}
+    errors: dict[str, int] = {k: 0 for k in MIX}
+    examples: list[str] = []
+    end = time.monotonic() + DURATION_S
+    headers = {"Authorization": f"Bearer {token}"}
+
+    async def client(seed: int) -> None:
+        rng = random.Random(seed)
+        limits = httpx.Limits(max_connections=1, max_keepalive_connections=1)
+        async with httpx.AsyncClient(base_url=base, headers=headers, timeout=10.0, limits=limits) as c:
+            while time.monotonic() < end:
+                kind = MIX[rng.randrange(len(MIX))]
+                t0 = time.perf_counter()
+                try:
+                    if kind == "list":
+                        r = await c.get("/api/runs", params={"limit": 50})
+                    elif kind == "get":
+                        r = await c.get(f"/api/runs/{rng.choice(run_ids)}")
+                    elif kind == "result_json":
+                        r = await c.get(f"/api/runs/{done_id}/results/{item}")
+                    elif kind == "cached_submit":
+                        r = await c.post("/api/runs", json={"spec": SMALL_MODAL, "tags": ["load"]})
+                        if r.status_code == 202 and not r.json().get("cached"):
+                            raise RuntimeError("a cached submission was not answered from the archive")
+                    else:
+                        r = await c.get("/api/health")
+                    r.raise_for_status()
+                    samples[kind].append(time.perf_counter() - t0)
+                except Exception as exc:  # every failure counts, with a few examples kept
+                    errors[kind] += 1
+                    if len(examples) < 10:
+                        examples.append(f"{kind}: {type(exc).__name__}: {str(exc)[:200]}")
+
+    started = time.perf_counter()
+    await asyncio.gather(*(client(i) for i in range(CLIENTS)))
+    wall = time.perf_counter() - started
+    per_kind = {k: {**stats(v), "errors": errors[k]} for k, v in samples.items()}
+    total = sum(len(v) for v in samples.values())
+    health_p95 = per_kind["health"].get("p95_ms")
+    ratios = {k: ratio(per_kind[k].get("p95_ms"), health_p95, 2) for k in MIX if k != "health"}
+    return {"clients": CLIENTS, "duration_s": round(wall, 1), "requests": total,
+            "requests_per_s": round(total / wall, 1), "errors": sum(errors.values()), "error_examples": examples,
+            "per_kind": per_kind, "p95_ratio_to_health": ratios,
+            "goal_met": sum(errors.values()) == 0 and all(r is not None and r <= RATIO_GOAL for r in ratios.values())}
+
+
+def bench(backend: str) -> dict:
+    tmp = Path(tempfile.mkdtemp(prefix=f"railcorr-load-{backend}-"))
+    env = dict(os.environ, RAILCORR_DATA_DIR=str(tmp), RAILCORR_QUEUE_NAME=f"load-{uuid.uuid4().hex[:6]}",
+               OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1",
+               NUMBA_CACHE_DIR=os.environ.get("NUMBA_CACHE_DIR", str(ROOT / ".cache" / "numba")))
+    drop = None
+    if backend == "postgres":
+        import psycopg
+
+        name = f"railcorr_load_{uuid.uuid4().hex[:8]}"
+        with psycopg.connect("host=127.0.0.1 user=postgres dbname=postgres", autocommit=True) as conn:
+            conn.execute(f'CREATE DATABASE "{name}"')
+
+        def drop():
+            with psycopg.connect("host=127.0.0.1 user=postgres dbname=postgres", autocommit=True) as conn:
+                conn.execute(f'DROP DATABASE IF EXISTS "{name}" WITH (FORCE)')
+
+        env["RAILCORR_DATABASE_URL"] = f"postgresql+psycopg://postgres@127.0.0.1:5432/{name}"
+        env["RAILCORR_BROKER_URL"] = "redis://127.0.0.1:6379/15"
+    else:
+        env.pop("RAILCORR_DATABASE_URL", None)
+        env.pop("RAILCORR_BROKER_URL", None)
+    procs: list[subprocess.Popen] = []
+    try:
+        token = subprocess.run([str(BIN / "railcorr"), "admin", "create-token", "--team", "bench", *(
+            ["--database-url", env["RAILCORR_DATABASE_URL"]] if backend == "postgres" else ["--data-dir", str(tmp)])],
+            env=env, check=True, capture_output=True, text=True).stdout.strip()
+        subprocess.run([sys.executable, "-c", FILL, str(ARCHIVE_RUNS)], env=env, check=True, capture_output=True, text=True)
+        port = free_port()
+        log = open(tmp / "load.log", "ab")
+        procs.append(subprocess.Popen([str(BIN / "uvicorn"), "railcorr_api.api:app", "--port", str(port),
+                                       "--log-level", "warning"], env=env, stdout=log, stderr=log, start_new_session=True))
+        procs.append(subprocess.Popen([sys.executable, "-m", "celery", "-A", "railcorr_worker.app", "worker",
+                                       "--pool=prefork", "--concurrency=1", "-Q", env["RAILCORR_QUEUE_NAME"],
+                                       "--loglevel=WARNING"], env=env, stdout=log, stderr=log, start_new_session=True))
+        base = f"http://127.0.0.1:{port}"
+        with httpx.Client(base_url=base, headers={"Authorization": f"Bearer {token}"}, timeout=120) as c:
+            wait(lambda: _ok(c), 90, "API and worker")
+            done_id = c.post("/api/runs", json={"spec": SMALL_MODAL, "fresh": True}).json()["id"]
+            wait(lambda: c.get(f"/api/runs/{done_id}").json()["status"] == "succeeded", 300, "the modal run")
+            items = [r["name"] for r in c.get(f"/api/runs/{done_id}/results").json() if r["name"] != "summary"]
+            run_ids = [r["id"] for r in c.get("/api/runs", params={"limit": 500}).json()["items"]]
+        out = asyncio.run(load(base, token, run_ids, done_id, items[0]))
+        out["backend"] = "SQLite + filesystem transport" if backend == "sqlite" else "PostgreSQL + Redis"
+        out["result_item"] = items[0]
+        out["archive_runs"] = ARCHIVE_RUNS + 1
+        return out
+    finally:
+        for p in procs:
+            try:
+                os.killpg(p.pid, signal.SIGTERM)
+                p.wait(15)
+            except (ProcessLookupError, subprocess.TimeoutExpired):
+                os.killpg(p.pid, signal.SIGKILL)
+        if drop:
+            drop()
+            import redis
+
+            redis.Redis(host="127.0.0.1", port=6379, db=15).flushdb()
+        shutil.rmtree(tmp, ignore_errors=True)
+
+
+def _ok(c: httpx.Client) -> bool:
+    try:
+        return c.get("/api/health").json()["status"] == "ok"
+    except (httpx.HTTPError, ValueError, KeyError):
+        return False
+
+
+def main() -> int:
+    report = Report("load", f"{CLIENTS} clients for {DURATION_S:g} s on each deployment: 0 errors, "
+                    f"p95 of list/get/result JSON/cached submit <= {RATIO_GOAL:g} x /api/health p95 (same run)")
+    backends = [("embedded", "sqlite")] + ([("team", "postgres")] if _pg_up() else [])
+    ok = True
+    for key, backend in backends:
+        out = bench(backend)
+        report.data[key] = out
+        ok &= out["goal_met"]
+        print(json.dumps(out, indent=2), flush=True)
+    report.data["goal_met"] = ok
+    report.write()
+    return 0 if ok else 1
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
