@@ -11,6 +11,7 @@ import * as run from "./pages/run.js";
 import * as archive from "./pages/archive.js";
 import * as compare from "./pages/compare.js";
 import * as sweep from "./pages/sweep.js";
+import * as measurement from "./pages/measurement.js";
 
 const view = document.getElementById("view");
 const nav = document.getElementById("nav");
@@ -28,6 +29,7 @@ const ROUTES = [
   [/^\/sweeps\/([^/]+)$/, sweep, "queue"],
   [/^\/archive$/, archive, "archive"],
   [/^\/compare$/, compare, "archive"],
+  [/^\/measurements\/(new|fit)$/, measurement, "new"],
 ];
 
 function parseHash() {

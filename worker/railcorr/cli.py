@@ -101,7 +101,8 @@ def cmd_import(args: argparse.Namespace) -> int:
             data = json.loads(Path(args.model_spec).read_text())
         except (OSError, json.JSONDecodeError) as exc:
             return _fail([{"field": "--model-spec", "message": f"cannot read {args.model_spec}: {exc}"}])
-        if isinstance(data, dict) and data.get("kind") == "measurement":
+        # A model has a preset; anything else is a measurement study's options.
+        if isinstance(data, dict) and "preset" not in data:
             options = {k: v for k, v in data.items() if k != "files"}
         else:
             options = {"model": data}

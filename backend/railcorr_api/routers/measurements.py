@@ -82,10 +82,8 @@ def upload_measurement(
             raise invalid([{"field": "spec", "message": f"not JSON: {exc}"}]) from None
         if not isinstance(data, dict):
             raise invalid([{"field": "spec", "message": "must be a JSON object"}])
-        if data.get("kind") == "measurement" or "files" in data or "mapping" in data:
-            options = {k: v for k, v in data.items() if k != "files"}
-        else:
-            options = {"model": data}
+        # A model has a preset; anything else is a measurement study's options.
+        options = {"model": data} if "preset" in data else {k: v for k, v in data.items() if k != "files"}
     names = [_safe_name(f.filename, i) for i, f in enumerate(files)]
     if len(set(names)) != len(names):
         raise invalid([{"field": "files", "message": "two files have the same name"}])

@@ -1,0 +1,169 @@
+// Measured hammer tests (issue 12): upload a test (POST /api/measurements)
+// and fit model fields to a stored measurement (a study of kind "fit",
+// POST /api/runs). The measurement and the fit are ordinary runs: their
+// FRFs, coherence and before/after overlays show on the run page.
+//
+// Routes: #/measurements/new (upload) and #/measurements/fit?run=ID (fit).
+import { api, ApiError } from "../api.js";
+import { h } from "../util.js";
+
+function errorList(err) {
+  const detail = err instanceof ApiError ? err.detail : err.message;
+  if (Array.isArray(detail)) return detail.map((d) => h("li", {}, `${d.field}: ${d.message}`));
+  return [h("li", {}, String(detail))];
+}
+
+function field(id, label, input, help) {
+  return h("div.field", {}, h("label", { for: id }, label), input, help ? h("div.muted.small", { id: `${id}-help` }, help) : null);
+}
+
+/** Multipart POST with upload progress (fetch has none); resolves the JSON answer or rejects with an ApiError. */
+function upload(formData, onProgress) {
+  return new Promise((resolve, reject) => {
+    const xhr = new XMLHttpRequest();
+    xhr.open("POST", "/api/measurements");
+    xhr.withCredentials = true;
+    xhr.setRequestHeader("Accept", "application/json");
+    xhr.upload.onprogress = (e) => e.lengthComputable && onProgress(e.loaded / e.total);
+    xhr.onload = () => {
+      let data = null;
+      try {
+        data = JSON.parse(xhr.responseText);
+      } catch {
+        data = xhr.responseText;
+      }
+      if (xhr.status >= 200 && xhr.status < 300) resolve(data);
+      else reject(new ApiError(xhr.status, data && typeof data === "object" && "detail" in data ? data.detail : data || xhr.statusText));
+    };
+    xhr.onerror = () => reject(new ApiError(0, "the server cannot be reached"));
+    xhr.send(formData);
+  });
+}
+
+function renderUpload(view, ctx) {
+  const files = h("input#m-files", { type: "file", multiple: true, accept: ".uff,.unv,.csv,.npz", required: true });
+  const name = h("input#m-name", { type: "text", placeholder: "e.g. rig, type 3, 2026-12-15" });
+  const preset = h("select#m-preset", {}, h("option", { value: "paper-rig" }, "paper-rig — 1/5-scale laboratory rig"),
+    h("option", { value: "paper-track" }, "paper-track — ballasted track"));
+  const constraint = h("select#m-constraint", {}, ...[1, 2, 3, 4, 5].map((c) => h("option", { value: String(c), selected: c === 3 }, `type ${c}`)));
+  const spec = h("textarea#m-spec", { rows: 5, placeholder: '{"model": {...}, "mapping": [...], "exponential_end_fraction": 0.01}', "aria-describedby": "m-spec-help" });
+  const tags = h("input#m-tags", { type: "text", placeholder: "e.g. lab, rig" });
+  const status = h("p.muted", { role: "status" });
+  const errors = h("ul.error", { role: "alert" });
+  const submit = h("button", { type: "submit" }, "Upload and process");
+  preset.addEventListener("change", () => (constraint.disabled = preset.value !== "paper-rig"));
+
+  const form = h("form.measurement-upload", {
+    onsubmit: async (ev) => {
+      ev.preventDefault();
+      errors.replaceChildren();
+      if (!files.files.length) {
+        errors.append(h("li", {}, "files: choose at least one file"));
+        return;
+      }
+      let specText = spec.value.trim();
+      if (!specText) {
+        const model = { preset: preset.value };
+        if (preset.value === "paper-rig") model.constraint = Number(constraint.value);
+        specText = JSON.stringify(model);
+      } else {
+        try {
+          JSON.parse(specText);
+        } catch (err) {
+          errors.append(h("li", {}, `spec: not JSON (${err.message})`));
+          return;
+        }
+      }
+      const data = new FormData();
+      for (const f of files.files) data.append("files", f, f.name);
+      if (name.value.trim()) data.append("name", name.value.trim());
+      if (tags.value.trim()) data.append("tags", tags.value.trim());
+      data.append("spec", specText);
+      submit.disabled = true;
+      status.textContent = "Uploading…";
+      try {
+        const run = await upload(data, (frac) => {
+          status.textContent = frac < 1 ? `Uploading… ${Math.round(100 * frac)} %` : "Processing: reading the records, H1/H2, coherence, peaks…";
+        });
+        status.textContent = "Stored.";
+        ctx.go(`/runs/${run.id}`);
+      } catch (err) {
+        status.textContent = "";
+        errors.replaceChildren(...errorList(err));
+      } finally {
+        submit.disabled = false;
+      }
+    },
+  },
+  field("m-files", "Test files", files, "UFF 58 time records (.uff, .unv), CSV with a unit in every column header, or .npz; several files make one test."),
+  field("m-name", "Name", name),
+  field("m-preset", "Model the test maps onto", preset),
+  field("m-constraint", "Rig constraint type", constraint),
+  field("m-spec", "Options (JSON, optional)", spec, "A measurement study without 'files': model, mapping table (node, direction, position, axis), windows, checks. Overrides the two fields above."),
+  field("m-tags", "Tags", tags),
+  errors, h("div.actions", {}, submit), status);
+  view.append(h("h1", {}, "Upload a measured test"),
+    h("p.muted", {}, "The test is processed like a simulated hammer test (FRFs by Eq. 2, coherence, ODS by Eq. 3) and stored as a run of kind measurement. See docs/measurements.md."),
+    form);
+}
+
+async function renderFit(view, ctx) {
+  const runId = ctx.query.get("run") || "";
+  let measurement = null;
+  if (runId) measurement = await api(`/runs/${encodeURIComponent(runId)}`);
+  const model = h("textarea#f-model", { rows: 10 });
+  model.value = JSON.stringify(measurement?.spec?.model || { preset: "paper-rig" }, null, 2);
+  const direction = h("select#f-direction", {}, ...["x", "y", "z"].map((d) => h("option", { value: d }, d)));
+  const lo = h("input#f-band-lo", { type: "number", value: "100", step: "any" });
+  const hi = h("input#f-band-hi", { type: "number", value: "2000", step: "any" });
+  const params = h("textarea#f-params", { rows: 3, "aria-describedby": "f-params-help" });
+  params.value = "model.custom_constraint.longitudinal_stiffness_n_per_m 1e6 1e9";
+  const errors = h("ul.error", { role: "alert" });
+  const submit = h("button", { type: "submit" }, "Run the fit");
+  const form = h("form.measurement-fit", {
+    onsubmit: async (ev) => {
+      ev.preventDefault();
+      errors.replaceChildren();
+      let modelSpec;
+      try {
+        modelSpec = JSON.parse(model.value);
+      } catch (err) {
+        errors.append(h("li", {}, `model: not JSON (${err.message})`));
+        return;
+      }
+      const parameters = [];
+      for (const [i, line] of params.value.split("\n").map((l) => l.trim()).filter(Boolean).entries()) {
+        const [path, a, b] = line.split(/\s+/);
+        if (!path || !Number.isFinite(Number(a)) || !Number.isFinite(Number(b))) {
+          errors.append(h("li", {}, `parameters line ${i + 1}: write 'PATH LOW HIGH'`));
+          return;
+        }
+        parameters.push({ path, bounds: [Number(a), Number(b)] });
+      }
+      const spec = { kind: "fit", measurement: { run_id: runId }, model: modelSpec, direction: direction.value,
+        band_hz: [Number(lo.value), Number(hi.value)], parameters };
+      submit.disabled = true;
+      try {
+        const run = await api("/runs", { method: "POST", body: { spec, tags: ["fit"], notes: "", fresh: true } });
+        ctx.go(`/runs/${run.id}`);
+      } catch (err) {
+        errors.replaceChildren(...errorList(err));
+      } finally {
+        submit.disabled = false;
+      }
+    },
+  },
+  field("f-model", "Model at the start (JSON; the fitted fields must be in it)", model),
+  field("f-direction", "Response direction", direction),
+  h("div.field", {}, h("label", { for: "f-band-lo" }, "Band, Hz"), lo, " to ", hi),
+  field("f-params", "Fields to fit", params, "One per line: dotted model path, lower bound, upper bound."),
+  errors, h("div.actions", {}, submit));
+  view.append(h("h1", {}, "Fit the model to a measurement"),
+    h("p.muted", {}, measurement ? `Measurement ${measurement.spec?.name || ""} (${runId.slice(0, 8)}): least squares on log-magnitude FRFs in the band; the run shows fitted values with standard errors and the before/after overlay.` : "Open this page from a measurement run (?run=ID)."),
+    form);
+}
+
+export async function render(view, ctx) {
+  if (ctx.params[0] === "fit") return renderFit(view, ctx);
+  return renderUpload(view, ctx);
+}
