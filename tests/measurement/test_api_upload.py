@@ -65,6 +65,14 @@ def test_bad_upload_is_422_and_writes_nothing(client, tmp_path):
     assert client.get("/api/runs").json()["total"] == before
     r = client.post("/api/measurements", files=[("files", ("x.txt", b"hello", "text/plain"))])
     assert r.status_code == 422 and r.json()["detail"][0]["field"] == "files.0"
+    # a study naming files on the server's disk is refused
+    r = client.post("/api/runs", json={"spec": {"kind": "measurement", "files": ["/etc/passwd.csv"]}})
+    assert r.status_code == 422 and "POST /api/measurements" in r.json()["detail"][0]["message"]
+    fit = {"kind": "fit", "measurement": {"path": "/tmp/x.uff"}, "model": RIG_MODEL, "band_hz": [300, 2500],
+           "parameters": [{"path": "model.custom_constraint.longitudinal_stiffness_n_per_m", "bounds": [1e6, 1e9]}]}
+    r = client.post("/api/runs", json={"spec": fit})
+    assert r.status_code == 422 and r.json()["detail"][0]["field"] == "measurement.path"
+    assert client.get("/api/runs").json()["total"] == before
 
 
 def test_fit_against_an_archived_measurement(client, simulated_test):

@@ -23,6 +23,11 @@ def submit_run(body: schemas.RunCreate, user: UserDep, session: SessionDep, rt: 
     study = parse_spec(body.spec)
     if study.kind == "sweep":
         raise invalid([{"field": "kind", "message": "a sweep is submitted with POST /api/sweeps"}])
+    # Files named in a study would be read on the worker's disk: measured tests are uploaded instead.
+    if study.kind == "measurement":
+        raise invalid([{"field": "kind", "message": "a measurement is uploaded with POST /api/measurements"}])
+    if study.kind == "fit" and study.measurement.path is not None:
+        raise invalid([{"field": "measurement.path", "message": "the service fits archived measurements: give measurement.run_id"}])
     run, needs = service.create_run(session, user.team_id, study, study_id=body.study_id, tags=body.tags,
                                     notes=body.notes, fresh=body.fresh, dedupe=True, owner=user.name)
     session.commit()
