@@ -1,7 +1,8 @@
 """Figures and numbers of docs/vehicle-track.md (docs/img/vt_*.png, docs/img/vt_numbers.json).
 
-Run from the repository root: ``.venv/bin/python docs/make_vehicle_track.py``
-(about two minutes on two cores). Everything comes from the solver as a user
+Run from the repository root: ``.venv/bin/python docs/make_vehicle_track.py [PART ...]``
+(about five minutes on two cores; PART: convergence, forces_and_wear, comparison,
+seat_harmonics, default all; the numbers of the parts not run are kept). Everything comes from the solver as a user
 would run it; nothing here is tuned.
 """
 
@@ -25,7 +26,7 @@ from railcorr.schema import parse_study  # noqa: E402
 from railcorr.solvers.modal import modal_analysis  # noqa: E402
 from railcorr.solvers.transient import ContactParameters, simulate  # noqa: E402
 from railcorr.studies import run_study  # noqa: E402
-from railcorr.studies.vehicle_track import SAMPLE_M, SETTLE_M, _reduce  # noqa: E402
+from railcorr.studies.vehicle_track import SAMPLE_M, _reduce  # noqa: E402
 
 IMG = Path(__file__).parent / "img"
 IMG.mkdir(exist_ok=True)
@@ -128,12 +129,12 @@ def convergence() -> None:
     v = study.speed_m_per_s
 
     def measure(tr, dt):
-        r = simulate(tr, veh, contact, v, x0, 0.5, dt)
+        r = simulate(tr, veh, contact, v, x0, 0.5, dt, start=study.start, tangential_contact=study.tangential_contact)
         xr = r["x_m"] - x0
         out = {}
         for key in ("normal_force_n", "longitudinal_force_n"):
             xs, sig = resample_uniform(xr, r[key], SAMPLE_M, 0.0, 0.48)
-            out[key] = float(np.sqrt(np.mean(bandpass(sig, SAMPLE_M)[xs >= SETTLE_M] ** 2)))
+            out[key] = float(np.sqrt(np.mean(bandpass(sig, SAMPLE_M)[xs >= study.settle_m] ** 2)))
         return out, tr.mode_count
 
     modes = {}
@@ -165,15 +166,68 @@ def convergence() -> None:
     for a in ax:
         a.legend(fontsize=7)
         a.grid(alpha=0.3)
-    fig.suptitle("Convergence of the force fluctuation (degraded track, 0.5 m run); dotted: defaults")
+    fig.suptitle("Convergence of the force fluctuation (degraded track, 0.5 m run, default start and contact); "
+                 "dotted: defaults", fontsize=9)
     fig.tight_layout()
     fig.savefig(IMG / "vt_convergence.png", dpi=110)
     plt.close(fig)
 
 
+def seat_harmonics() -> None:
+    """Sleeper harmonics (orders 7-17) of the static railhead receptance along the rail, per seat model.
+
+    The vertical deflection under a unit vertical railhead load, both at x,
+    for x over four spans of the fine zone every 5 mm (span_count 20,
+    type-I), Hann window over the record; the same computation as
+    tests/vehicle/test_vt_seat.py.
+    """
+    import scipy.sparse as sp
+    from scipy.sparse.linalg import splu
+
+    from railcorr.schema import TrackModel
+
+    spans, orders = 4, np.arange(7, 18)
+    out = {}
+    for seat in ("points", "distributed"):
+        m = build_model(TrackModel(span_count=20, seat=seat, longitudinal="type-I"))
+        sleepers = np.array(m.info["sleepers_m"])
+        first = sleepers[sleepers >= m.fine_zone_m[0] + 1e-9].min()
+        n = spans * 120
+        xs = first + 0.6 / 120 * np.arange(n)
+        d = m.displacement_operator(xs, "z", "head_top")
+        sol = splu(sp.csc_matrix(m.K)).solve(np.asarray(d.T.todense()))
+        rec = np.einsum("ij,ji->i", np.asarray(d.todense()), sol)
+        w = np.hanning(n)
+        amp = 2 * np.abs(np.fft.rfft((rec - rec.mean()) * w)) / w.sum()
+        out[seat] = {"orders": orders.tolist(), "amplitude_m_per_n": amp[spans * orders].tolist(),
+                     "mean_m_per_n": float(rec.mean()), "x_m": (xs - first).tolist(), "receptance_m_per_n": rec.tolist()}
+    numbers["seat_harmonics"] = {k: {kk: v[kk] for kk in ("orders", "amplitude_m_per_n", "mean_m_per_n")}
+                                 for k, v in out.items()}
+    fig, ax = plt.subplots(1, 2, figsize=(11, 3.8))
+    for k, (seat, v) in enumerate(out.items()):
+        ax[0].plot(np.array(v["x_m"]), np.array(v["receptance_m_per_n"]) * 1e9, label=seat, lw=0.9)
+        ax[1].bar(orders + (k - 0.5) * 0.4, np.array(v["amplitude_m_per_n"]) * 1e12, 0.4, label=seat)
+    ax[0].set_xlabel("load position from a sleeper, m")
+    ax[0].set_ylabel("static head receptance, mm/MN")
+    ax[0].legend()
+    ax[1].set_xlabel("sleeper-passing order (period 0.6 m)")
+    ax[1].set_ylabel("harmonic amplitude, um/MN")
+    ax[1].set_xticks(orders)
+    ax[1].legend()
+    ax[1].set_title("orders 7-17 (the 20-80 mm band at 140 km/h)", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(IMG / "vt_seat_harmonics.png", dpi=110)
+    plt.close(fig)
+
+
 if __name__ == "__main__":
-    convergence()
-    forces_and_wear()
-    comparison()
-    (IMG / "vt_numbers.json").write_text(json.dumps(numbers, indent=2, default=float))
-    print(json.dumps(numbers["convergence"], indent=1))
+    import sys
+
+    only = sys.argv[1:] or ["convergence", "forces_and_wear", "comparison", "seat_harmonics"]
+    path = IMG / "vt_numbers.json"
+    if path.exists():
+        numbers.update(json.loads(path.read_text()))
+    for name in only:
+        globals()[name]()
+    path.write_text(json.dumps(numbers, indent=2, default=float))
+    print(json.dumps({k: numbers[k] for k in only if k in numbers and k != "seat_harmonics"}, indent=1, default=float)[:4000])

@@ -225,6 +225,23 @@ def commit(ux, uy, klo, khi, ux_new, uy_new, klo_new, khi_new):
         khi[j] = khi_new[j]
 
 
+@numba.njit(cache=True)
+def roll_kernel(x_m, travel_m, dt, normal_n, xi, phi_per_m, a1, b1, mu, g_pa, c11, c22, c23, x_ref, dmat,
+                ux, uy, klo, khi, ux_new, uy_new, klo_new, khi_new, dep_lo, dwork, flex_per_a, fx_out):
+    """Roll the patch through a sequence of steps (positions ``x_m``, travels, loads, creepages), committing each.
+
+    Semi-axes from the load, ``a = a1 N^(1/3)``, ``b = b1 N^(1/3)`` (m);
+    writes the longitudinal force of each step into ``fx_out`` (N).
+    """
+    for n in range(x_m.shape[0]):
+        cube = max(normal_n[n], 0.0) ** (1.0 / 3.0)
+        fx, _, _ = transient_fastsim_kernel(x_m[n], travel_m[n], dt, a1 * cube, b1 * cube, normal_n[n], mu, xi[n],
+                                            0.0, phi_per_m[n], g_pa, c11, c22, c23, x_ref, dmat, ux, uy, klo, khi,
+                                            ux_new, uy_new, klo_new, khi_new, dep_lo, dwork, flex_per_a)
+        commit(ux, uy, klo, khi, ux_new, uy_new, klo_new, khi_new)
+        fx_out[n] = fx
+
+
 class TransientPatch:
     """The state of a non-steady FASTSIM patch and its work arrays (plain numpy, for the kernels).
 
@@ -262,6 +279,17 @@ class TransientPatch:
                                        self.dep_lo, self.dwork, self.flex_per_a)
         if commit_state:
             commit(self.ux, self.uy, self.klo, self.khi, self.ux_new, self.uy_new, self.klo_new, self.khi_new)
+        return out
+
+    def roll(self, x_m, travel_m, dt_s, normal_n, xi, phi_per_m, a1, b1, mu, g_pa, c11, c22, c23) -> np.ndarray:
+        """Steps at positions ``x_m`` (arrays of one length; see :func:`roll_kernel`); Fx per step, N."""
+        x_m = np.ascontiguousarray(x_m, dtype=float)
+        out = np.zeros(x_m.shape[0])
+        full = [np.ascontiguousarray(np.broadcast_to(np.asarray(v, dtype=float), x_m.shape))
+                for v in (travel_m, normal_n, xi, phi_per_m)]
+        roll_kernel(x_m, full[0], float(dt_s), full[1], full[2], full[3], a1, b1, mu, g_pa, c11, c22, c23,
+                    self.x_ref_m, self.dmat_m, self.ux, self.uy, self.klo, self.khi, self.ux_new, self.uy_new,
+                    self.klo_new, self.khi_new, self.dep_lo, self.dwork, self.flex_per_a, out)
         return out
 
     def stored_energy_j(self, a_m: float, b_m: float, g_pa: float, c11: float) -> float:

@@ -155,6 +155,15 @@ def step_kernel(
     truncated modes' share of the surface's longitudinal motion under the
     vertical force (the bending strain h w'' under the wheel) and,
     reciprocally, of the vertical rail motion under Fx (previous step's Fx).
+
+    ``contact_model`` is :data:`CONTACT_STEADY` (steady FASTSIM on the
+    ``px ... dens`` work arrays) or :data:`CONTACT_TRANSIENT` (the non-steady
+    patch whose state ``ux, uy, klo, khi`` lives on rail material points
+    every ``dmat`` from ``x_ref``, with the ``*_new``, ``dep_lo``, ``dwork``
+    work arrays and the fixed flexibility ``flex_per_a``; see
+    :mod:`railcorr.contact.fastsim_transient`); its frictional work goes to
+    the wear grid point by point. ``torque_ramp_s`` (s) > 0 ramps the
+    driving torque linearly from 0 at t = 0 (the paper's start).
     """
     m = q.shape[0]
     ng = sz.shape[0]

@@ -33,23 +33,43 @@ Method (choice and convergence study in docs/vehicle-track.md)
   sum_i (d(x) phi_i)^2 / omega_i^2`` (d the patch-filtered railhead operator
   in z, and in x for the surface), tabulated along the run with one sparse
   factorisation of K, acts as a spring in series with the contact. Vertically
-  ``N = C_H (d0 - r_z N)^1.5`` is solved by Newton; longitudinally the
-  railhead surface moves by ``-r_x Fx`` besides its modal part, so the
-  creepage depends on the creep force's rate of change and FASTSIM is solved
-  implicitly (bracketed secant). With it the static deflection is exact
-  whatever the truncation; the cross term r_xz is neglected.
+  ``N = C_H (d0 - r_z N - r_xz Fx)^1.5`` is solved by Newton (Fx of the
+  previous step); longitudinally the railhead surface moves by ``-r_x Fx -
+  r_xz N`` besides its modal part, read at the fixed rail point under the
+  wheel, so the creepage depends on the creep force's rate of change and the
+  tangential contact is solved implicitly (bracketed secant). The cross term
+  ``r_xz`` (vertical force -> surface longitudinal motion, the truncated
+  modes' share of the bending strain ``h w''`` under the wheel) is kept in
+  both directions. With it the static deflection is exact whatever the
+  truncation.
 * The vehicle is a wheel with the primary suspension and the sprung mass
   (:mod:`railcorr.models.vehicle`); normal contact by Hertz with loss of
-  contact; tangential contact by FASTSIM at every step; wear by paper Eq. 1
-  accumulated on a rail surface grid in the kernel.
+  contact; tangential contact by steady FASTSIM (``"fastsim-steady"``) or the
+  non-steady simplified theory (``"fastsim-transient"``,
+  :mod:`railcorr.contact.fastsim_transient`: the patch's tangential state is
+  carried by the rail material from step to step) at every step; wear by
+  paper Eq. 1 accumulated on a rail surface grid in the kernel.
 * Time stepping: symplectic Euler in a numba kernel (explicit; the time step
   must resolve the highest kept mode and the contact, see the docs).
 
-Start: static equilibrium. The track modal coordinates are the static
-deflection under the static wheel load and the mean traction, the wheel sits
-at the Hertz approach of the static load, and the wheel spins with the steady
-creepage that gives the set traction (found by inverting FASTSIM), so the
-run starts without a jump.
+Start (``start``):
+
+* ``"moving"``: the quasi-static moving state. The track modal coordinates
+  are the static deflection under the static wheel load and the set
+  traction, their velocities ``V dq/dX`` (the deflection carried along), the
+  wheel sits at the Hertz approach of the static load and spins with the
+  steady creepage that gives the set traction (FASTSIM inverted; with the
+  non-steady contact the patch is rolled in at that creepage first), so
+  nothing jumps at the start.
+* ``"paper"`` (paper 2.1.1): static equilibrium under the wheel load with the
+  rail at rest (modal velocities zero, no traction yet), the wheel at the
+  static approach, moving at V and turning at V / R; the driving torque is
+  applied at t = 0, as a step or ramped over ``torque_ramp_s``. The start-up
+  transient (the wheel spinning up, waves launched in the rail) is part of
+  the record.
+
+The rail's own weight is left out in both: the model is linear, so it only
+adds a constant static deflection that changes no contact force.
 """
 
 from __future__ import annotations
@@ -561,14 +581,13 @@ def simulate(
             def preroll(xi: float) -> float:
                 patch.klo[:] = 0
                 patch.khi[:] = -1
-                fx = 0.0
                 spin = vehicle.nominal_spin_per_m * (1.0 - xi)
                 # ends one step before O: the kernel's first step moves it there
-                for k in range(n_pre, 0, -1):
-                    fx = patch.step(x_start_m - k * travel, travel, dt_s, a_static, b_static, load,
-                                    contact.friction_coefficient, xi, 0.0, spin, contact.shear_modulus_pa, c11, c22,
-                                    c23)[0]
-                return fx
+                xs = x_start_m - travel * np.arange(n_pre, 0, -1)
+                fx = patch.roll(xs, travel, dt_s, load, xi, spin, contact.hertz.a_per_load_m,
+                                contact.hertz.b_per_load_m, contact.friction_coefficient, contact.shear_modulus_pa,
+                                c11, c22, c23)
+                return float(fx[-1])
 
             n_pre = int(np.ceil(2.5 * a_static / travel))
 

@@ -123,17 +123,12 @@ def replay_contact(contact: ContactParameters, res, sin_gamma: float, window_m: 
     # (the run's own start carried its state from there)
     cube = max(float(normal[0]), 0.0) ** (1.0 / 3.0)
     n_pre = int(np.ceil(2.5 * a1 * cube / travel)) if travel > 0 else 0
-    for k in range(n_pre, 0, -1):
-        patch.step(float(x[0]) - k * travel, travel, dt, a1 * cube, b1 * cube, float(normal[0]),
-                   contact.friction_coefficient, float(xi[0]), 0.0, float(spin[0]), contact.shear_modulus_pa,
-                   c11, c22, c23)
-    prev = float(x[0]) - travel
-    for n in range(len(x)):
-        cube = max(float(normal[n]), 0.0) ** (1.0 / 3.0)
-        out[n] = patch.step(float(x[n]), float(x[n]) - prev, dt, a1 * cube, b1 * cube, float(normal[n]),
-                            contact.friction_coefficient, float(xi[n]), 0.0, float(spin[n]),
-                            contact.shear_modulus_pa, c11, c22, c23)[0]
-        prev = float(x[n])
+    mu, g = contact.friction_coefficient, contact.shear_modulus_pa
+    if n_pre:
+        pre = float(x[0]) - travel * np.arange(n_pre, 0, -1)
+        patch.roll(pre, travel, dt, normal[0], xi[0], spin[0], a1, b1, mu, g, c11, c22, c23)
+    travels = np.diff(x, prepend=float(x[0]) - travel)
+    out[:] = patch.roll(x, travels, dt, normal, xi, spin, a1, b1, mu, g, c11, c22, c23)
     return out
 
 
