@@ -427,6 +427,7 @@ function renderModes(card, item, ctx = {}) {
     else if (e.key === "End") next = visible[visible.length - 1];
     else if (e.key === "PageDown") next = visible[Math.min(visible.length - 1, at + 10)];
     else if (e.key === "PageUp") next = visible[Math.max(0, at - 10)];
+    else if (e.key === "Enter" || e.key === " ") next = e.currentTarget;
     if (!next) return;
     e.preventDefault();
     show(Number(next.dataset.index), true);

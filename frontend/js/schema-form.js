@@ -317,18 +317,19 @@ class DiscriminatedWidget extends Widget {
       this.select.append(h("option", { value: tag }, form.tagLabel(this.prop, tag, branch)));
     }
     this.select.value = initialTag;
-    // A switch of kind (or preset) keeps what was typed in the fields both branches have.
-    this.select.addEventListener("change", () => {
-      let typed;
-      try {
-        typed = this.branch ? this.branch.getValue() : undefined;
-      } catch {
-        typed = undefined;
-      }
-      this.show(this.select.value, typed ? { ...typed, [this.prop]: this.select.value } : undefined);
-    });
+    // A switch of kind (or preset) keeps what the user typed in the fields
+    // both branches have; the other fields take the new branch's defaults
+    // (a default of one preset is no choice of the user's for another).
+    this.touched = new Set();
+    this.select.addEventListener("change", () => this.show(this.select.value, this.typedValues()));
     const label = h("label", { for: id }, form.discriminatorLabel(this.prop, schema, name));
     this.branchHolder = h("div.branch");
+    const mark = (e) => {
+      const p = e.target?.dataset?.path;
+      if (p) this.touched.add(p.replace(/\.__select$/, ""));
+    };
+    this.branchHolder.addEventListener("input", mark);
+    this.branchHolder.addEventListener("change", mark);
     this.helpEl = h("div.help");
     this.el = this.wrapper = h(
       "div.discriminated",
@@ -337,6 +338,30 @@ class DiscriminatedWidget extends Widget {
       this.branchHolder,
     );
     this.show(initialTag, initial);
+  }
+  /** {relative.path: value} of the fields the user changed, as a nested object (list entries are not carried). */
+  typedValues() {
+    const out = { [this.prop]: this.select.value };
+    const prefix = this.path ? `${this.path}.` : "";
+    const widgets = new Map([...this.form.widgets].map((w) => [w.path, w]));
+    for (const path of this.touched) {
+      if (!path.startsWith(prefix)) continue;
+      const rel = path.slice(prefix.length).split(".");
+      if (!rel.length || rel.some((k) => /^\d+$/.test(k))) continue;
+      let value;
+      const w = widgets.get(path);
+      try {
+        // A nested discriminator (model.preset) is a select of its widget, not a widget.
+        value = w && !(w instanceof DiscriminatedWidget) ? w.getValue() : this.branchHolder.querySelector(`select[data-path="${path}"]`)?.value;
+      } catch {
+        continue;
+      }
+      if (value === undefined) continue;
+      let node = out;
+      for (const k of rel.slice(0, -1)) node = node[k] && typeof node[k] === "object" ? node[k] : (node[k] = {});
+      node[rel[rel.length - 1]] = value;
+    }
+    return out;
   }
   defaultTag(schema) {
     if (schema.default && schema.default[this.prop]) return schema.default[this.prop];

@@ -80,19 +80,26 @@ def test_sign_in_wrong_token_then_right_then_sign_out(page, service, helpers):
     page.click("form.login button[type=submit]")
     page.wait_for_selector("h1:has-text('Queue')")
     assert page.is_visible("#nav")
-    # The token is kept for the tab only (sessionStorage), not in localStorage.
-    assert page.evaluate("sessionStorage.getItem('railcorr.token')") == service.token
-    assert page.evaluate("localStorage.length") == 0
+    # The sign-in is an HttpOnly session cookie; the page stores no token.
+    cookies = {c["name"]: c for c in page.context.cookies()}
+    assert cookies["railcorr_session"]["httpOnly"] and cookies["railcorr_session"]["sameSite"] == "Strict"
+    assert page.evaluate("sessionStorage.length + localStorage.length") == 0
     page.click("#sign-out")
     page.wait_for_selector("#token")
     assert "signed out" in page.inner_text("#token-error")
-    assert page.evaluate("sessionStorage.getItem('railcorr.token')") is None
-    # A token that stops working mid-session (revoked, expired) sends the user
-    # back to sign in, saying why.
-    page.evaluate("sessionStorage.setItem('railcorr.token', 'rc_revoked')")
-    page.goto(service.base_url + "/#/archive")
+    assert "railcorr_session" not in {c["name"] for c in page.context.cookies()}
+    # A session that ends mid-visit (expired, revoked) sends the user back to
+    # sign in, saying why, and then on to the page asked for.
+    page.fill("#token", service.token)
+    page.click("form.login button[type=submit]")
+    page.wait_for_selector("h1:has-text('Queue')")
+    page.context.clear_cookies()
+    page.evaluate("location.hash = '#/archive'")
     page.wait_for_selector("#token-error:not([hidden])")
-    assert "refused your token" in page.inner_text("#token-error")
+    assert "ended your session" in page.inner_text("#token-error")
+    page.fill("#token", service.token)
+    page.click("form.login button[type=submit]")
+    page.wait_for_selector("h1:has-text('Archive')")
 
 
 def test_bad_fields_show_client_and_server_messages(page, service, helpers):
@@ -206,17 +213,16 @@ def test_hammer_test_from_form_frf_ods_and_download(page, service, helpers):
     values = select.locator("option").evaluate_all("os => os.map(o => o.value)")
     before = page.evaluate("document.querySelector('.plot[data-kind=frf-magnitude]').data[0].name")
     select.select_option(values[-1])
-    after = page.evaluate("document.querySelector('.plot[data-kind=frf-magnitude]').data[0].name")
-    assert before != after
+    # The row is fetched on demand (the page loads the reference response first).
+    page.wait_for_function("(b) => document.querySelector('.plot[data-kind=frf-magnitude]').data[0].name !== b", arg=before)
     if page.locator(".plot[data-kind=ods]").count():
-        slider = page.locator("section.result[data-type=ods] input[type=range]")
-        slider.fill("0")
         title = page.evaluate("document.querySelector('.plot[data-kind=ods]').layout.title.text")
         assert title.startswith("ODS at")
-        # The animation steps through the frequencies: the drawn frame changes.
+        # The animation runs over phase at the chosen frequency (test_engineer_views checks the frames).
         page.click("section.result[data-type=ods] button:has-text('Play')")
-        page.wait_for_function("(t) => document.querySelector('.plot[data-kind=ods]').layout.title.text !== t", arg=title, timeout=5_000)
+        page.wait_for_function("() => document.querySelector('.plot[data-kind=ods]').dataset.phaseDeg !== '0'", timeout=5_000)
         page.click("section.result[data-type=ods] button:has-text('Pause')")
+        assert page.evaluate("document.querySelector('.plot[data-kind=ods]').layout.title.text") == title
     helpers.shot(page, "run-hammer")
     link = page.locator("td.formats a[data-format=csv]").first
     with page.expect_download() as info:
@@ -261,11 +267,8 @@ def test_constraint_comparison_from_form_bars_and_overlay(page, service, helpers
     helpers.sign_in(page, service)
     page.goto(service.base_url + "/#/new")
     field(page, "kind").select_option("constraint_comparison")
-    # The list editor: one entry to start with; add two, the last a custom one.
-    assert page.locator("[data-path^='constraints.'][data-path$='.__select']").count() == 1
-    page.click("button:has-text('Add constraint')")
-    page.click("button:has-text('Add constraint')")
-    field(page, "constraints.0.__select").select_option("type-I")
+    # The list editor starts with the paper's types I, II and III; the last becomes a custom one.
+    assert page.locator("[data-path^='constraints.'][data-path$='.__select']").evaluate_all("ss => ss.map(s => s.value)") == ["type-I", "type-II", "type-III"]
     field(page, "constraints.1.__select").select_option("type-III")
     field(page, "constraints.2.__select").select_option("__custom__")
     field(page, "constraints.2.stiffness_n_per_m").fill("1e7")

@@ -63,7 +63,7 @@ export async function render(view, ctx) {
   }
   const itemSel = h("select#cmp-item", {}, ...common.map((k) => {
     const [name, type] = k.split("\u0000");
-    return h("option", { value: k }, `${name.replace(/_/g, " ")} (${type})`);
+    return h("option", { value: k }, `${name} (${type})`);
   }));
   const sub = h("select#cmp-sub");
   const subField = h("div.control", {}, h("label#cmp-sub-label", { for: "cmp-sub" }, "Curve"), sub);
