@@ -65,6 +65,9 @@ DIFF_STEP = 1e-4
 #: 1 (noise-free data) would otherwise give an infinite weight.
 WEIGHT_FLOOR_EPS = 1e-6
 
+#: Modal results kept for reuse (oldest dropped first).
+MODAL_CACHE_SIZE = 8
+
 _run_loader: Callable[[str], ResultItem] | None = None
 
 
@@ -228,6 +231,10 @@ class FitProblem:
             phi_i = np.asarray(inp @ modal.shapes)
             res = np.asarray(out @ static) - (phi_o / w**2) @ phi_i.T
             self._modal_cache[key] = (modal, res)
+            # A few entries suffice (the point and its Jacobian columns);
+            # each holds the mode shapes on every dof.
+            while len(self._modal_cache) > MODAL_CACHE_SIZE:
+                self._modal_cache.pop(next(iter(self._modal_cache)))
         eta = float(model.loss_factor)
         zeta = self.study.modal_damping_ratio
         windowed = self.decay_rate > 0.0
