@@ -305,7 +305,11 @@ def test_sweep_from_form_grid_editor_and_design_chart(page, service, helpers):
         timeout=120_000,
     )
     xs = page.evaluate("document.querySelector('.plot[data-kind=design-chart]').data[0].x")
-    assert sorted(xs) == [1, 3, 5]
+    # model.constraint is a choice among the rig's types: a categorical axis, not 1.5, 2.5 ...
+    assert xs == ["1", "3", "5"]
+    assert page.evaluate("document.querySelector('.plot[data-kind=design-chart]').layout.xaxis.type") == "category"
+    # The chart opens on a design quantity (first longitudinal mode of a modal sweep), not bookkeeping.
+    assert page.locator("#sweep-y option:checked").inner_text() == "first longitudinal mode (Hz)"
     assert page.locator("section[aria-label='Grid points'] .badge.status-succeeded").count() == 3
     helpers.shot(page, "sweep")
 

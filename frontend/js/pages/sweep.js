@@ -3,6 +3,72 @@
 import { api, subscribe } from "../api.js";
 import { h, shortId, withUnit, nameUnit, fmt } from "../util.js";
 import { plotDiv, draw, color } from "../plots.js";
+import { loadSchema } from "./new-study.js";
+
+/**
+ * Design quantities per study kind, first in the chart's list: what a
+ * constraint design is judged by (paper step 3 and 4), not bookkeeping.
+ * [column, label]; "design.*" columns are computed here from result items.
+ */
+const DESIGN = {
+  modal: [["design.first_longitudinal_mode_hz", "first longitudinal mode (Hz)"], ["family_counts.longitudinal", "longitudinal modes below fmax (-)"]],
+  hammer: [["design.peak_magnitude_db", "highest FRF peak (dB re 1 m/N)"], ["design.peak_frequency_hz", "frequency of the highest FRF peak (Hz)"], ["design.first_longitudinal_mode_hz", "first longitudinal mode (Hz)"]],
+  vehicle_track: [["longitudinal_force.fluctuation_rms_n", "Fx fluctuation RMS (N)"], ["wear.fluctuation_rms_m", "differential wear RMS (m)"], ["normal_force.fluctuation_rms_n", "normal force fluctuation RMS (N)"]],
+  constraint_comparison: [["design.best_rank_fx_rms_n", "lowest Fx fluctuation RMS over the constraints (N)"]],
+};
+// Inputs echoed, mesh sizes and timings: kept out of the chart's list.
+const BOOKKEEPING = /^model\.|wall_time|count_check|dof_count|node_count|element_count|^method\.|^steps$|^excitation\.|^windows\.|seed|resolution/;
+
+/** Design quantities computed from a point's result items (null when the item is missing). */
+async function designValues(kind, runId) {
+  const out = {};
+  const item = (name) => api(`/runs/${runId}/results/${name}`, { query: { format: "json", view: "display" } }).catch(() => null);
+  if (kind === "modal" || kind === "hammer") {
+    const modes = await item("modes");
+    if (modes) {
+      const i = (modes.meta?.families || []).indexOf("longitudinal");
+      if (i >= 0) out["design.first_longitudinal_mode_hz"] = modes.arrays.frequency_hz[i];
+    }
+  }
+  if (kind === "hammer") {
+    const peaks = await item("peaks");
+    const rows = peaks?.meta?.rows || [];
+    const key = rows.length ? Object.keys(rows[0]).find((k) => /magnitude/.test(k) && /db/.test(k)) : null;
+    if (key) {
+      const top = rows.reduce((b, r) => (b === null || r[key] > b[key] ? r : b), null);
+      out["design.peak_magnitude_db"] = top[key];
+      if (typeof top.frequency_hz === "number") out["design.peak_frequency_hz"] = top.frequency_hz;
+    }
+  }
+  if (kind === "constraint_comparison") {
+    const ranking = await item("comparison");
+    const rows = ranking?.meta?.rows || [];
+    const vals = rows.map((r) => r.longitudinal_force_fluctuation_rms_n).filter((v) => typeof v === "number");
+    if (vals.length) out["design.best_rank_fx_rms_n"] = Math.min(...vals);
+  }
+  return out;
+}
+
+/** Whether a study field is a choice among named values (an enum): drawn on a categorical axis. */
+function isEnumField(schema, base, path) {
+  const resolve = (node) => (node && node.$ref ? schema.$defs[node.$ref.split("/").pop()] : node);
+  const pickBranch = (node, value) => {
+    if (!node?.oneOf || !node.discriminator) return node;
+    const tag = value?.[node.discriminator.propertyName];
+    const ref = node.discriminator.mapping?.[tag];
+    return ref ? resolve({ $ref: ref }) : resolve(node.oneOf[0]);
+  };
+  let node = pickBranch(resolve(schema), base);
+  let value = base;
+  for (const seg of path.split(".")) {
+    node = resolve(node?.properties?.[seg]);
+    value = value?.[seg];
+    node = pickBranch(node, value);
+    if (!node) return false;
+  }
+  const options = [node, ...(node.anyOf || []).map(resolve)];
+  return options.some((o) => Array.isArray(o?.enum) || o?.const !== undefined || o?.type === "string" || o?.type === "boolean");
+}
 
 /** The table column of a grid parameter ("grid.PATH" in the service's table, else PATH). */
 function columnOf(table, key) {
@@ -15,13 +81,24 @@ export async function render(view, ctx) {
   const chartCard = h("section.card", { "aria-label": "Design chart" });
   const points = h("section.card", { "aria-label": "Grid points" });
   view.append(head, chartCard, points);
+  let labels = {};
   const xSel = h("select#sweep-x");
   const ySel = h("select#sweep-y");
   const plot = plotDiv("design-chart", "sweep", "Design chart");
   chartCard.append(h("h2", {}, "Design chart"), h("div.controls", {}, h("div.control", {}, h("label", { for: "sweep-x" }, "Parameter"), xSel), h("div.control", {}, h("label", { for: "sweep-y" }, "Result"), ySel)), plot);
   let sweep = null;
+  const schema = await loadSchema().catch(() => null);
+  const designCache = new Map(); // run id -> design values
   async function load() {
     sweep = await api(`/sweeps/${encodeURIComponent(id)}`);
+    const baseKind = sweep.spec?.base?.kind;
+    // Design quantities computed from the items of each finished point (once per run).
+    const table0 = sweep.table || [];
+    await Promise.all(table0.map(async (r) => {
+      if (!r.run_id) return;
+      if (!designCache.has(r.run_id)) designCache.set(r.run_id, designValues(baseKind, r.run_id));
+      Object.assign(r, await designCache.get(r.run_id));
+    }));
     const done = sweep.points.filter((p) => p.status === "succeeded").length;
     head.replaceChildren(h("h1", {}, "Sweep ", h("span.muted", {}, shortId(sweep.id))), h("span.badge", { dataset: { status: sweep.status } }, sweep.status), h("span", {}, `${done} / ${sweep.points.length} points done`));
     points.replaceChildren(h("h2", {}, "Grid points"), h("div.table-scroll", {}, h("table.data", {},
@@ -37,14 +114,19 @@ export async function render(view, ctx) {
     const keepX = xSel.value;
     const keepY = ySel.value;
     xSel.replaceChildren(...gridKeys.map((k) => h("option", { value: k }, k.replace(/^grid\./, ""))));
-    ySel.replaceChildren(...resultKeys.map((k) => h("option", { value: k }, withUnit(k))));
+    const design = (DESIGN[baseKind] || []).filter(([k]) => allKeys.includes(k));
+    labels = Object.fromEntries(design);
+    const others = resultKeys.filter((k) => !labels[k] && !BOOKKEEPING.test(k) && !/^grid\./.test(k));
+    const kept = resultKeys.filter((k) => !labels[k] && BOOKKEEPING.test(k));
+    ySel.replaceChildren(
+      ...(design.length ? [h("optgroup", { label: "Design quantities" }, ...design.map(([k, l]) => h("option", { value: k }, l)))] : []),
+      ...(others.length ? [h("optgroup", { label: "Other results" }, ...others.map((k) => h("option", { value: k }, withUnit(k))))] : []),
+      ...(kept.length ? [h("optgroup", { label: "Inputs and bookkeeping" }, ...kept.map((k) => h("option", { value: k }, withUnit(k))))] : []),
+    );
     if (keepX) xSel.value = keepX;
-    if (keepY && resultKeys.includes(keepY)) ySel.value = keepY;
-    else {
-      // Prefer a result over an echo of the input ("model.*") or bookkeeping.
-      const results = resultKeys.filter((k) => !/^model\.|wall_time|count_check|^grid\./.test(k));
-      ySel.value = results.find((k) => /fluct/.test(k)) || results.find((k) => /frequency|_hz$/.test(k)) || results.find((k) => /count/.test(k)) || results[0] || resultKeys[0] || "";
-    }
+    const all = [...design.map(([k]) => k), ...others, ...kept];
+    if (keepY && all.includes(keepY)) ySel.value = keepY;
+    else ySel.value = design[0]?.[0] || others.find((k) => /fluct/.test(k)) || others[0] || all[0] || "";
     drawChart();
   }
   function drawChart() {
@@ -66,17 +148,22 @@ export async function render(view, ctx) {
       if (!series.has(label)) series.set(label, []);
       series.get(label).push(r);
     }
-    const numericX = table.every((r) => typeof r[x] === "number");
+    // A choice among named values (the rig's constraint type 1-5, a longitudinal preset) is categorical.
+    const enumX = schema ? isEnumField(schema, sweep.spec.base, x.replace(/^grid\./, "")) : false;
+    const numericX = !enumX && table.every((r) => typeof r[x] === "number");
     const xs = table.map((r) => r[x]).filter((v) => typeof v === "number" && v > 0);
     const logX = numericX && xs.length === table.length && Math.max(...xs) / Math.min(...xs) > 50;
     const traces = [...series.entries()].map(([label, rows], i) => {
       rows.sort((a, b) => (numericX ? a[x] - b[x] : 0));
-      return { x: rows.map((r) => r[x]), y: rows.map((r) => r[y]), type: numericX ? "scatter" : "bar", mode: "lines+markers", name: label, marker: { color: color(i) }, line: { color: color(i) } };
+      if (enumX) rows.sort((a, b) => String(a[x]).localeCompare(String(b[x]), undefined, { numeric: true }));
+      return { x: rows.map((r) => (enumX ? String(r[x]) : r[x])), y: rows.map((r) => r[y]), type: "scatter", mode: "lines+markers", name: label === withUnit(y) ? labels[y] || label : label, marker: { color: color(i), size: 9 }, line: { color: color(i) } };
     });
+    const yTitle = labels[y] || withUnit(y);
     draw(plot, traces, {
-      title: { text: `${nameUnit(y).label} against ${nameUnit(x.split(".").pop()).label}` },
+      title: { text: `${yTitle.replace(/ \(.*\)$/, "")} against ${nameUnit(x.split(".").pop()).label}`.replace(/^./, (c) => c.toUpperCase()) },
       xaxis: { title: { text: withUnit(x.split(".").pop()) }, type: logX ? "log" : numericX ? "linear" : "category" },
-      yaxis: { title: { text: withUnit(y) } },
+      yaxis: { title: { text: yTitle } },
+      barmode: "group",
     });
   }
   xSel.addEventListener("change", drawChart);
