@@ -39,7 +39,7 @@ def round_trip(seed: int, work: Path) -> tuple[dict, object, Path]:
     run_dir, imp = work / f"run{seed}", work / f"imported{seed}"
     assert main(["run", str(spec), "--out", str(run_dir)]) == 0
     assert main(["import", str(run_dir / "time_signals.uff"), "--model-spec",
-                 str(ROOT / "examples" / "fit-rig-model.json"), "--out", str(imp)]) == 0
+                 str(ROOT / "examples" / "fit-rig-hammer.json"), "--out", str(imp)]) == 0
     fit = json.loads((ROOT / "examples" / "fit-rig-longitudinal.json").read_text())
     fit["measurement"] = {"path": str(imp)}
     result = run_study(parse_study(fit))

@@ -46,7 +46,7 @@ def test_upload_overlay_and_fit(page, service, helpers, tmp_path):
     assert main(["run", str(spec_path), "--out", str(tmp_path / "run")]) == 0
     uff = tmp_path / "run" / "time_signals.uff"
     sim_id = service.submit(hammer, tags=["simulated"])  # the worker runs it meanwhile, for the overlay
-    model = json.loads((ROOT / "examples" / "fit-rig-model.json").read_text())
+    model = hammer["model"]
 
     helpers.sign_in(page, service)
     page.goto(f"{service.base_url}/#/measurements/new")

@@ -101,9 +101,12 @@ def cmd_import(args: argparse.Namespace) -> int:
             data = json.loads(Path(args.model_spec).read_text())
         except (OSError, json.JSONDecodeError) as exc:
             return _fail([{"field": "--model-spec", "message": f"cannot read {args.model_spec}: {exc}"}])
-        # A model has a preset; anything else is a measurement study's options.
-        if isinstance(data, dict) and "preset" not in data:
+        # A model (it has a preset), another study (its model, e.g. the
+        # hammer study that simulated the test), or a measurement's options.
+        if isinstance(data, dict) and "preset" not in data and data.get("kind") in (None, "measurement"):
             options = {k: v for k, v in data.items() if k != "files"}
+        elif isinstance(data, dict) and "model" in data and "preset" not in data:
+            options = {"model": data["model"]}
         else:
             options = {"model": data}
     options.update(kind="measurement", files=[str(f) for f in args.files])
@@ -168,8 +171,8 @@ def build_parser() -> argparse.ArgumentParser:
     imp.add_argument("--name", help="name of the test")
     imp.add_argument(
         "--model-spec",
-        help="JSON file: the model the test maps onto ({'preset': 'paper-rig', ...}), or a measurement study "
-        "without 'files' (mapping table, windows, checks)",
+        help="JSON file: the model the test maps onto ({'preset': 'paper-rig', ...}), a study whose model it is "
+        "(e.g. the hammer study that simulated it), or a measurement study without 'files' (mapping, windows, checks)",
     )
     imp.add_argument("--out", help="write the run's items (.npz + .json) here; a fit reads this folder")
     imp.add_argument("--progress", action="store_true", help="print progress to stderr")

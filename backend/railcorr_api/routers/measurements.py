@@ -82,8 +82,13 @@ def upload_measurement(
             raise invalid([{"field": "spec", "message": f"not JSON: {exc}"}]) from None
         if not isinstance(data, dict):
             raise invalid([{"field": "spec", "message": "must be a JSON object"}])
-        # A model has a preset; anything else is a measurement study's options.
-        options = {"model": data} if "preset" in data else {k: v for k, v in data.items() if k != "files"}
+        # A model (it has a preset), another study (its model), or a measurement's options.
+        if "preset" in data:
+            options = {"model": data}
+        elif data.get("kind") not in (None, "measurement") and "model" in data:
+            options = {"model": data["model"]}
+        else:
+            options = {k: v for k, v in data.items() if k != "files"}
     names = [_safe_name(f.filename, i) for i, f in enumerate(files)]
     if len(set(names)) != len(names):
         raise invalid([{"field": "files", "message": "two files have the same name"}])
