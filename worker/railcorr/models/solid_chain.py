@@ -358,3 +358,23 @@ class SolidChainModel:
 
 def mass_lumped_vector(M) -> np.ndarray:
     return np.asarray(M.sum(axis=1)).ravel()
+
+
+def free_rail_component(section: SectionQuadMesh, x_m, young_pa: float, poisson_ratio: float, density_kg_per_m3: float, half: bool, left: bool, right: bool):
+    """A piece of free rail (no supports) through stations ``x_m``: the reference of the validation checks.
+
+    A half section gets the symmetry plane (v = 0 on y = 0) and doubled
+    matrices, as in the presets.
+    """
+    from ..fe.solid_mesh import extrude
+
+    mesh = extrude(section, np.asarray(x_m, float))
+    rail_K, rail_M = mesh.assemble(young_pa, poisson_ratio, density_kg_per_m3)
+    scale = 2.0 if half else 1.0
+    piece = Piece(mesh, section, half)
+    if half:
+        piece.fixed.update((3 * np.flatnonzero(np.abs(mesh.nodes_xyz_m[:, 1]) < 1e-9) + 1).tolist())
+    ns = len(section.nodes_yz_m)
+    first = (np.arange(ns), []) if left else (None, [])
+    last = (np.arange(ns) + (len(x_m) - 1) * ns, []) if right else (None, [])
+    return finish_component(piece, scale * rail_K, scale * rail_M, first, last)

@@ -356,3 +356,54 @@ def chain_modes(chain: Chain, fmax_hz: float, rigid_body_hz: float = 0.1):
     tot = fr.sum(axis=1, keepdims=True)
     tot[tot == 0] = 1.0
     return freq, vecs, fr / tot, int(rigid.sum())
+
+
+def assemble_full(components: list[Component]) -> tuple[sp.csr_matrix, sp.csr_matrix, sp.csr_matrix, list]:
+    """The unreduced chain (reference for checks): components joined at their shared cut dofs.
+
+    Returns sparse ``K``, ``M``, ``C`` and, per component, the global index
+    of each of its dofs.
+    """
+    index = []
+    nxt = 0
+    for j, comp in enumerate(components):
+        idx = -np.ones(comp.n, int)
+        if j > 0:
+            prev = components[j - 1]
+            if len(prev.right) != len(comp.left):
+                raise ValueError(f"component {j}: {len(comp.left)} left cut dofs, the previous has {len(prev.right)} on its right")
+            idx[np.asarray(comp.left, int)] = index[j - 1][np.asarray(prev.right, int)]
+        new = idx < 0
+        idx[new] = np.arange(nxt, nxt + int(new.sum()))
+        nxt += int(new.sum())
+        index.append(idx)
+    mats = []
+    for name in ("K", "M", "C"):
+        r, c, v = [], [], []
+        for comp, idx in zip(components, index):
+            coo = sp.coo_matrix(getattr(comp, name))
+            r.append(idx[coo.row])
+            c.append(idx[coo.col])
+            v.append(coo.data)
+        mats.append(sp.csr_matrix((np.concatenate(v), (np.concatenate(r), np.concatenate(c))), shape=(nxt, nxt)))
+    return mats[0], mats[1], mats[2], index
+
+
+def truncate_modes(piece: dict, cutoff_hz: float) -> dict:
+    """A Craig-Bampton piece with only its fixed-interface modes below ``cutoff_hz``.
+
+    Exactly the reduction :func:`craig_bampton` gives with that cut-off
+    (the modal coordinates are the leading block of the reduced vector), so
+    a convergence study in the cut-off needs one reduction.
+    """
+    m, nl, nr, nfull = (int(v) for v in piece["sizes"])
+    keep_m = np.flatnonzero(piece["fixed_interface_hz"] <= cutoff_hz)
+    idx = np.concatenate([keep_m, np.arange(m, m + nl + nr)])
+    out = dict(piece)
+    for key, val in piece.items():
+        if key in ("K", "M", "C") or key.startswith("family_"):
+            out[key] = val[np.ix_(idx, idx)]
+    out["outputs"] = piece["outputs"][:, idx]
+    out["fixed_interface_hz"] = piece["fixed_interface_hz"][keep_m]
+    out["sizes"] = np.array([keep_m.size, nl, nr, nfull])
+    return out

@@ -1,0 +1,119 @@
+"""Component mode synthesis of the solid track (railcorr.solvers.cms): reduced vs unreduced.
+
+A three-sleeper piece of the solid paper-track (1.34 m: two end pieces with
+free rail ends and one interior span, type-II fastenings, half 54E1 section
+on a coarse 20 mm mesh) is small enough to solve unreduced with the sparse
+sliced Lanczos solver of railcorr.solvers.modal (the reference). The same
+pieces reduced by Craig-Bampton, with and without interface reduction, must
+give the same frequencies to the band.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from railcorr.models.solid_chain import section_mesh
+from railcorr.models.solid_track import ROW_Y_M, build_piece
+from railcorr.schema import TrackModel
+from railcorr.solvers import cms
+from railcorr.solvers.modal import solve_modes
+
+#: Band of the checks, Hz, and the fixed-interface cut-off (the presets'
+#: default of 12 kHz, 3 x the band). Measured on this piece: with the cut-off
+#: at 2 x a 6 kHz band the top modes are 0.3-0.4 % high, at 4 x 0.11 %
+#: (docs/solid.md): Craig-Bampton converges slowly near the cut-off.
+BAND_HZ = 4000.0
+CUTOFF_HZ = 12000.0
+EDGE_M = 0.02
+BOUNDS_M = [0.0, 0.37, 0.97, 1.34]
+SEATS_M = [0.07, 0.67, 1.27]
+
+
+@pytest.fixture(scope="module")
+def pieces():
+    spec = TrackModel(
+        fidelity="solid", longitudinal="type-II", solid_section_edge_m=EDGE_M, solid_station_spacing_m=EDGE_M
+    )
+    section = section_mesh("54E1", True, EDGE_M, ROW_Y_M)
+    return [build_piece(spec, section, BOUNDS_M[j], BOUNDS_M[j + 1], SEATS_M[j], j > 0, j < 2)[0] for j in range(3)]
+
+
+@pytest.fixture(scope="module")
+def unreduced_hz(pieces):
+    K, M, _, _ = cms.assemble_full(pieces)
+    vals, _, check = solve_modes(K, M, BAND_HZ)
+    assert check["ok"] is not False  # Sturm count agrees with the modes found
+    return np.sqrt(np.clip(vals, 0, None)) / (2 * np.pi)
+
+
+def chain_hz(reduced, fmax_hz=BAND_HZ):
+    freq, _, fractions, _ = cms.chain_modes(cms.assemble_chain(reduced), fmax_hz)
+    return freq, fractions
+
+
+@pytest.fixture(scope="module")
+def full_interface_high(pieces):
+    # Plain Craig-Bampton (every cut dof kept), cut-off 4.5 x band; lower
+    # cut-offs are exact truncations of it (cms.truncate_modes).
+    return [cms.craig_bampton(p, 4.5 * BAND_HZ) for p in pieces]
+
+
+@pytest.fixture(scope="module")
+def full_interface(full_interface_high):
+    return [cms.truncate_modes(p, CUTOFF_HZ) for p in full_interface_high]
+
+
+def test_reduced_chain_matches_unreduced_to_the_band(pieces, unreduced_hz):
+    # The preset's pipeline: characteristic constraint modes chosen on the
+    # interior piece, reused by the end pieces.
+    mid = cms.craig_bampton(pieces[1], CUTOFF_HZ, interface=cms.characteristic_modes(40))
+    psi = mid["psi_right"]
+    ends = [
+        cms.craig_bampton(pieces[0], CUTOFF_HZ, interface=(None, psi)),
+        cms.craig_bampton(pieces[2], CUTOFF_HZ, interface=(psi, None)),
+    ]
+    freq, fractions = chain_hz([ends[0], mid, ends[1]])
+    # Same number of modes in the band (a Ritz reduction only raises
+    # frequencies, so a missing mode would show as a count mismatch).
+    assert freq.size == unreduced_hz.size
+    rel = np.abs(freq - unreduced_hz) / unreduced_hz
+    # Issue 9's requirement: within 0.1 % to the band.
+    assert rel.max() < 1e-3, rel.max()
+    # Rayleigh-Ritz: reduced frequencies are upper bounds (to round-off).
+    assert np.all(freq >= unreduced_hz * (1 - 1e-9))
+    assert np.allclose(fractions.sum(axis=1), 1.0)
+
+
+def test_interface_reduction_converges(full_interface):
+    exact, _ = chain_hz(full_interface)
+    errors = []
+    for count in (5, 10, 20, 40):
+        psi01 = cms.interface_modes(full_interface[0], full_interface[1], count)
+        psi12 = cms.interface_modes(full_interface[1], full_interface[2], count)
+        reduced = [
+            cms.reduce_interfaces(full_interface[0], None, psi01),
+            cms.reduce_interfaces(full_interface[1], psi01, psi12),
+            cms.reduce_interfaces(full_interface[2], psi12, None),
+        ]
+        freq, _ = chain_hz(reduced)
+        n = min(freq.size, exact.size)
+        assert freq.size <= exact.size  # reduction never adds modes below the band
+        errors.append(np.max(np.abs(freq[:n] - exact[:n]) / exact[:n]) if freq.size == exact.size else np.inf)
+    # Monotone convergence (nested Ritz bases), to below 1e-4 at 40 modes per cut.
+    assert all(a >= b for a, b in zip(errors, errors[1:])), errors
+    assert errors[-1] < 1e-4, errors
+
+
+def test_fixed_interface_cutoff_converges(full_interface_high, unreduced_hz):
+    errors = []
+    for factor in (1.5, 3.0, 4.5):
+        reduced = [cms.truncate_modes(p, factor * BAND_HZ) for p in full_interface_high]
+        freq, _ = chain_hz(reduced)
+        # Ritz: never more modes than the reference; compare those found.
+        assert freq.size <= unreduced_hz.size
+        n = freq.size
+        errors.append(np.max(np.abs(freq - unreduced_hz[:n]) / unreduced_hz[:n]))
+    assert errors[0] > errors[1] > errors[2], errors
+    # At the presets' cut-off (3 x this band) the error is below 0.1 %.
+    assert errors[1] < 1e-3, errors
