@@ -303,3 +303,19 @@ def test_screenshots_wide_and_phone(browser, service, hammer_run):
                     assert overflow <= 1, f"{route} scrolls sideways by {overflow} px at {width} px"
         finally:
             context.close()
+
+
+def test_mac_matrix_between_two_runs(page, service, helpers, hammer_run):
+    """MAC of a run's modes against the same modes: 1 on the diagonal (Allemang & Brown), symmetric, in [0, 1]."""
+    helpers.sign_in(page, service)
+    page.goto(f"{service.base_url}/#/compare?ids={hammer_run},{hammer_run[:8]}")
+    page.wait_for_selector(".plot[data-kind=compare] .main-svg")
+    page.select_option("#cmp-item", label="modes (modes)")
+    page.wait_for_selector(".plot[data-kind=mac] .main-svg")
+    z = page.evaluate("document.querySelector('.plot[data-kind=mac]').data[0].z")
+    n = len(z)
+    assert n >= 3 and all(len(row) == n for row in z)
+    # Shapes are sent to 7 digits: the self-MAC is 1 to about 1e-6.
+    assert all(abs(z[i][i] - 1) < 1e-5 for i in range(n))
+    assert all(abs(z[i][j] - z[j][i]) < 1e-9 and -1e-12 <= z[i][j] <= 1 + 1e-9 for i in range(n) for j in range(n))
+    assert "MAC" in page.evaluate("document.querySelector('.plot[data-kind=mac]').layout.title.text")

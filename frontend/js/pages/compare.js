@@ -70,8 +70,9 @@ export async function render(view, ctx) {
   const pickerHolder = h("div.picker-holder");
   const plot = plotDiv("compare", "", "Comparison");
   const plot2 = plotDiv("compare-phase", "", "Comparison phase");
+  const macPlot = plotDiv("mac", "", "MAC matrix");
   view.append(h("div.card", { dataset: { run: `compare-${runs.map((r) => shortId(r.id)).join("-")}` } },
-    h("div.controls", {}, h("div.control", {}, h("label", { for: "cmp-item" }, "Result"), itemSel), subField), pickerHolder, plot, plot2));
+    h("div.controls", {}, h("div.control", {}, h("label", { for: "cmp-item" }, "Result"), itemSel), subField), pickerHolder, plot, plot2, macPlot));
   const cache = new Map();
   const fetchItem = async (run, name) => {
     const k = `${run.id}/${name}`;
@@ -119,6 +120,7 @@ export async function render(view, ctx) {
   async function drawIt(type) {
     const v = sub.value;
     plot2.hidden = type !== "frf";
+    macPlot.hidden = true;
     const line = (s, width) => ({ type: "scatter", mode: "lines", name: s.name, line: width ? { color: s.colour, width } : { color: s.colour } });
     if (type === "frf") {
       const row = Number(v);
@@ -155,6 +157,27 @@ export async function render(view, ctx) {
         const f = s.item.arrays.frequency_hz.filter((_, k) => v === "all" || fam[k] === v);
         return { x: f.map((_, k) => k + 1), y: f, type: "scatter", mode: "lines+markers", name: s.name, line: { color: s.colour } };
       }), { title: { text: `Mode frequencies${v === "all" ? "" : ` (${v})`}` }, xaxis: { title: { text: "mode number (-)" } }, yaxis: { title: { text: "natural frequency (Hz)" } } });
+      // MAC between the first two runs' shapes, where both are read out at the same points.
+      const [A, B] = series;
+      const same = A && B && A.item.arrays.shapes && B.item.arrays.shapes
+        && JSON.stringify(A.item.arrays.positions_m) === JSON.stringify(B.item.arrays.positions_m);
+      if (same) {
+        const pick = (it) => it.arrays.frequency_hz.map((_, k) => k).filter((k) => v === "all" || (it.meta?.families || [])[k] === v).slice(0, 40);
+        const ia = pick(A.item);
+        const ib = pick(B.item);
+        const mac = macMatrix(ia.map((k) => A.item.arrays.shapes[k]), ib.map((k) => B.item.arrays.shapes[k]));
+        const tick = (it, ks) => ks.map((k) => `${k + 1}: ${fmt(it.arrays.frequency_hz[k], 4)} Hz`);
+        macPlot.hidden = false;
+        draw(macPlot, [{ z: mac, x: tick(B.item, ib), y: tick(A.item, ia), type: "heatmap", zmin: 0, zmax: 1, colorscale: "Viridis", name: "MAC",
+          colorbar: { title: { text: "MAC (-)", side: "right" } }, hovertemplate: "%{y} vs %{x}: MAC %{z:.2f}<extra></extra>" }], {
+          title: { text: `MAC: ${A.name} (rows) against ${B.name} (columns)` },
+          xaxis: { title: { text: "mode of the second run" }, type: "category", tickangle: -45 },
+          yaxis: { title: { text: "mode of the first run" }, type: "category", autorange: "reversed" },
+          showlegend: false,
+          margin: { l: 130, r: 20, t: 50, b: 130 },
+        });
+        macPlot.dataset.size = `${ia.length}x${ib.length}`;
+      }
     } else if (type === "table") {
       const labelOf = (r) => Object.entries(r).filter(([, x]) => typeof x !== "number").map(([, x]) => (typeof x === "object" ? JSON.stringify(x) : x)).join(" ") || "";
       draw(plot, series.map((s) => {
@@ -184,6 +207,22 @@ export async function render(view, ctx) {
     errorBox.hidden = false;
   }
   await chooseItem();
+}
+
+/**
+ * Modal assurance criterion between the mode shapes of two runs read out at
+ * the same points: MAC_ij = |phi_i . psi_j|^2 / ((phi_i . phi_i)(psi_j . psi_j))
+ * (Allemang & Brown 1982), shapes flattened over points and x, y, z. Real
+ * (undamped) shapes, so no conjugate. 1: the same shape, 0: orthogonal.
+ */
+export function macMatrix(shapesA, shapesB) {
+  const flat = (m) => m.flat(2);
+  const a = shapesA.map(flat);
+  const b = shapesB.map(flat);
+  const dot = (u, v) => u.reduce((acc, x, k) => acc + x * v[k], 0);
+  const na = a.map((u) => dot(u, u));
+  const nb = b.map((v) => dot(v, v));
+  return a.map((u, i) => b.map((v, j) => (na[i] > 0 && nb[j] > 0 ? dot(u, v) ** 2 / (na[i] * nb[j]) : 0)));
 }
 
 function flatten(value, prefix = "", out = {}) {
