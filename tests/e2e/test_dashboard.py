@@ -458,14 +458,20 @@ def test_every_dimensional_field_shows_its_unit(page, service, helpers):
 
 def test_narrow_screen_has_no_sideways_scroll(page, service, helpers):
     run_id = service.submit({"kind": "modal", "model": {"preset": "paper-rig", "element_length_m": 0.02}, "fmax_hz": 2000})
+    sweep = service.request("POST", "/sweeps", {"spec": {"kind": "sweep", "base": {"kind": "modal", "model": {
+        "preset": "paper-rig", "element_length_m": 0.02}, "fmax_hz": 1500}, "grid": {"model.constraint": [2, 4]}}})
     service.wait(run_id)
-    page.set_viewport_size({"width": 400, "height": 800})
+    for point in sweep["run_ids"]:
+        service.wait(point)
+    # A phone (390 x 844 CSS px).
+    page.set_viewport_size({"width": 390, "height": 844})
     helpers.sign_in(page, service)
-    for name, route in [("narrow-queue", "/#/queue"), ("narrow-new-study", "/#/new"), ("narrow-run", f"/#/runs/{run_id}")]:
+    for name, route in [("narrow-queue", "/#/queue"), ("narrow-new-study", "/#/new"), ("narrow-run", f"/#/runs/{run_id}"),
+                        ("narrow-sweep", f"/#/sweeps/{sweep['id']}"), ("narrow-archive", "/#/archive")]:
         page.goto(service.base_url + route)
         page.wait_for_selector("main h1")
         page.wait_for_timeout(500)
         # The page fits the width: nothing sticks out sideways.
         width = page.evaluate("document.documentElement.scrollWidth")
-        assert width <= 400, f"{route} is {width} px wide"
+        assert width <= 390, f"{route} is {width} px wide"
         helpers.shot(page, name)
