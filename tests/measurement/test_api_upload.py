@@ -101,3 +101,38 @@ def test_fit_against_an_archived_measurement(client, simulated_test):
 
     with pytest.raises(NotFound, match=measured["id"]):
         run_study(parse_study(spec))
+
+
+def test_compare_with_a_simulated_run(client, simulated_test):
+    """GET /api/measurements/ID/compare?with=SIM: FRAC per response and peaks paired with the simulated modes."""
+    from railcorr.results import StudyResult, read_item
+    from railcorr.schema import parse_study
+    from railcorr_api import db, service
+
+    from _meas_common import HAMMER
+
+    with open(simulated_test["uff"], "rb") as fh:
+        meas = client.post("/api/measurements", files=[("files", ("t.uff", fh, "application/octet-stream"))],
+                           data={"spec": json.dumps(HAMMER)}).json()
+    # the simulated run that made the data, stored as the worker stores a run
+    run_dir = simulated_test["run"]
+    summary = json.loads((run_dir / "summary.json").read_text())
+    result = StudyResult(summary=summary, items=[read_item(run_dir, n) for n in ("frf", "modes")])
+    with db.session_scope(client.url) as s:
+        from railcorr_api.models import Team
+
+        team = s.query(Team).filter_by(name="team-a").one()  # the client's team (fixture)
+        run, _ = service.create_run(s, team.id, parse_study(HAMMER), fresh=True)
+        service.claim_run(s, run.id, run.attempts, "test")
+        service.finish_run(s, run.id, run.attempts, status=service.S, result=result, elapsed_s=1.0)
+        sim_id = run.id
+    r = client.get(f"/api/measurements/{meas['id']}/compare", params={"with": sim_id})
+    assert r.status_code == 200, r.text
+    out = r.json()
+    # same records, same exponential window; only the force window differs
+    assert len(out["frac"]) == 30 and min(f["frac"] for f in out["frac"] if f["direction"] == "x") > 0.999
+    pairs = [p for p in out["paired_peaks"] if p["simulated_hz"] is not None]
+    longitudinal = min(pairs, key=lambda p: abs(p["measured_hz"] - 2006.0))
+    assert abs(longitudinal["relative_difference"]) < 0.005 and longitudinal["paired_mac"] > 0.99
+    r = client.get(f"/api/measurements/{sim_id}/compare", params={"with": meas["id"]})
+    assert r.status_code == 422 and r.json()["detail"][0]["field"] == "run_id"

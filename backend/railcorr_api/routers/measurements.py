@@ -21,7 +21,8 @@ import time
 from pathlib import Path
 from typing import Any
 
-from fastapi import APIRouter, File, Form, HTTPException, Request, UploadFile
+from fastapi import APIRouter, File, Form, HTTPException, Query, Request, UploadFile
+from fastapi import Path as FastApiPath
 from pydantic import ValidationError
 
 from railcorr.measurement.records import MeasurementError
@@ -142,3 +143,32 @@ def upload_measurement(
     session.flush()
     session.refresh(run)
     return service.run_to_dict(run)
+
+
+@router.get(
+    "/api/measurements/{run_id}/compare", responses={**ERRORS, **INVALID},
+    summary="Correlate a measurement with a simulated run: FRAC per response, paired peaks with MAC",
+)
+def compare_with_simulation(
+    user: UserDep,
+    session: SessionDep,
+    run_id: str = FastApiPath(max_length=64, description="Id of the measurement run."),
+    with_: str = Query(..., alias="with", max_length=64, description="Id of a simulated run with an 'frf' item (a hammer test)."),
+    min_coherence: float = Query(0.8, ge=0.0, le=1.0, description="Lines with a lower measured coherence are left out of FRAC."),
+) -> dict[str, Any]:
+    from railcorr.post.correlation import compare_measurement
+
+    measured = service.get_run(session, user.team_id, run_id)
+    if measured.kind != "measurement" or measured.status != service.S:
+        raise invalid([{"field": "run_id", "message": f"run {run_id} is a {measured.status} {measured.kind} run, not a succeeded measurement"}])
+    simulated = service.get_run(session, user.team_id, with_)
+    if simulated.status != service.S:
+        raise invalid([{"field": "with", "message": f"run {with_} has not succeeded ({simulated.status})"}])
+    names = {r["name"] for r in service.list_results(session, simulated)}
+    if "frf" not in names:
+        raise invalid([{"field": "with", "message": f"run {with_} ({simulated.kind}) has no frf result to compare with"}])
+    modes = service.load_item(session, simulated, "modes") if "modes" in names else None
+    peaks = [p["frequency_hz"] for p in (measured.summary or {}).get("peaks", [])]
+    out = compare_measurement(service.load_item(session, measured, "frf"), service.load_item(session, simulated, "frf"),
+                              modes, peaks, min_coherence=min_coherence)
+    return {"measurement": measured.id, "simulation": simulated.id, **out}

@@ -19,7 +19,7 @@ from typing import Sequence
 
 import numpy as np
 
-__all__ = ["mac", "mac_matrix", "frac", "pair_peaks"]
+__all__ = ["mac", "mac_matrix", "frac", "pair_peaks", "compare_measurement"]
 
 
 def mac(a: np.ndarray, b: np.ndarray) -> float:
@@ -87,3 +87,65 @@ def pair_peaks(measured_hz: Sequence[float], simulated_hz: Sequence[float], rel_
             row.update(simulated_hz=float(s[j]), difference_hz=float(s[j] - m[i]), relative_difference=float((s[j] - m[i]) / m[i]))
         out.append(row)
     return out
+
+
+def compare_measurement(measured_frf, simulated_frf, simulated_modes=None, measured_peaks_hz=(), rel_tol: float = 0.1,
+                        min_coherence: float = 0.8) -> dict:
+    """Correlation of a measured ``frf`` item with a simulated run's items (``frf`` and ``modes``).
+
+    * FRAC per response row present in both (same position and direction),
+      over the measured lines inside the simulated band whose coherence is
+      at least ``min_coherence`` (at low frequency a receptance estimate is
+      accelerance noise times 1 / w^2 and would dominate the sum), the
+      simulated FRF interpolated onto them (real and imaginary parts);
+    * the measured peaks paired with the simulated modes (or, without a
+      modes item, with nothing), and for each the MAC of the measured ODS
+      (paper Eq. 3: Im H over the positions in the excited direction) with
+      every simulated mode shape in that direction: the best match and the
+      paired mode's value.
+    """
+    fm = np.asarray(measured_frf.arrays["frequency_hz"], float)
+    fs = np.asarray(simulated_frf.arrays["frequency_hz"], float)
+    hm = np.atleast_2d(np.asarray(measured_frf.arrays["receptance_m_per_n"]))
+    hs = np.atleast_2d(np.asarray(simulated_frf.arrays["receptance_m_per_n"]))
+    key = lambda r: (int(r.get("position", 0)), str(r.get("direction", "")))  # noqa: E731
+    sim_rows = {key(r): i for i, r in enumerate(simulated_frf.meta.get("rows") or [])}
+    band = (fm >= fs[0]) & (fm <= fs[-1])
+    coh = measured_frf.arrays.get("coherence")
+    coh = np.ones(hm.shape) if coh is None else np.atleast_2d(np.asarray(coh, float))
+    out_rows = []
+    for i, r in enumerate(measured_frf.meta.get("rows") or []):
+        j = sim_rows.get(key(r))
+        lines = band & (coh[i] >= min_coherence)
+        if j is None or lines.sum() < 2:
+            continue
+        sim = np.interp(fm[lines], fs, hs[j].real) + 1j * np.interp(fm[lines], fs, hs[j].imag)
+        out_rows.append({"position": key(r)[0], "direction": key(r)[1], "frac": float(frac(hm[i, lines], sim)[0]),
+                         "lines": int(lines.sum())})
+    result = {"frac": out_rows, "band_hz": [float(fm[band][0]), float(fm[band][-1])] if band.any() else None,
+              "min_coherence": float(min_coherence)}
+    if simulated_modes is None:
+        result["paired_peaks"] = pair_peaks(measured_peaks_hz, [], rel_tol)
+        return result
+    mf = np.asarray(simulated_modes.arrays["frequency_hz"], float)
+    shapes = np.asarray(simulated_modes.arrays["shapes"], float)  # (modes, positions, 3)
+    positions = np.asarray(simulated_modes.arrays["positions_m"], float)
+    ref = measured_frf.meta.get("reference") or {}
+    axis = "xyz".index(str(ref.get("direction", "x")))
+    block = [(i, r) for i, r in enumerate(measured_frf.meta.get("rows") or []) if key(r)[1] == "xyz"[axis]
+             and 1 <= key(r)[0] <= positions.size]
+    pairs = pair_peaks(measured_peaks_hz, mf, rel_tol)
+    if block:
+        idx = [i for i, _ in block]
+        pos = [key(r)[0] - 1 for _, r in block]
+        modes_at = shapes[:, pos, axis]
+        for row in pairs:
+            ods = np.array([np.interp(row["measured_hz"], fm, hm[i].imag) for i in idx])
+            macs = mac_matrix(ods[None, :], modes_at)[0]
+            best = int(np.argmax(macs))
+            row["best_mac"] = float(macs[best])
+            row["best_mac_mode_hz"] = float(mf[best])
+            if row["simulated_hz"] is not None:
+                row["paired_mac"] = float(macs[int(np.argmin(np.abs(mf - row["simulated_hz"])))])
+    result["paired_peaks"] = pairs
+    return result
