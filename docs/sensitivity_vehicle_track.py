@@ -1,19 +1,24 @@
 """Sensitivity of the constraint ranking to the modelling choices (docs/vehicle-track.md, section 8).
 
-Run from the repository root (about 5-10 minutes on two cores, niced)::
+Run from the repository root (about 20 minutes on two cores, niced)::
 
-    nice -n 10 .venv/bin/python docs/sensitivity_vehicle_track.py
+    nice -n 10 .venv/bin/python docs/sensitivity_vehicle_track.py          # everything
+    nice -n 10 .venv/bin/python docs/sensitivity_vehicle_track.py --long   # only the default-window part
+    .venv/bin/python docs/sensitivity_vehicle_track.py --table             # tables from the JSON
 
 It runs the vehicle-track study of ``examples/constraint-comparison.json``
 (paper-track, 140 km/h, traction 0.15, mu 0.4) for types I, II and III:
 
 * every combination of ``start`` (paper, moving) x ``tangential_contact``
-  (fastsim-transient, fastsim-steady) x ``seat`` (distributed, points);
-* with the defaults, the start moved 0.3 m before and after position O;
+  (fastsim-transient, fastsim-steady) x ``seat`` (distributed, points), in
+  the default window (2.4 m run analysed from 0.6 m) and in the earlier one
+  (1.2 m from 0.1 m);
+* with the defaults, the start moved 0.3 m before and after position O, in
+  both windows;
 * with the defaults, a 2.4 m run analysed from 0.4 m (against 1.2 m from
   the default settle distance), and windows of that long run starting at
   0.05-0.6 m (the settle table);
-* with the defaults, type I at time steps of 4, 2, 1 and 0.5 us (the
+* with the defaults, each type at time steps of 8, 4, 2, 1 and 0.5 us (the
   time-step table).
 
 For each run: the 20-80 mm band-passed Fx RMS, the mean Fx over the window,
@@ -63,14 +68,14 @@ def window_figures(parts, lo_m: float, hi_m: float) -> dict:
     return {"fx_rms_n": float(np.sqrt(np.mean(bp[win] ** 2))), "fx_mean_n": float(np.mean(fx[win]))}
 
 
-def one(constraint, start, contact, seat, offset_m=0.0, run_m=1.2, settle_m=None, dt_s=None) -> tuple[dict, object]:
+def one(constraint, start, contact, seat, offset_m=0.0, run_m=1.2, settle_m=0.1, dt_s=None) -> tuple[dict, object]:
     study = _study(constraint, start, contact, seat, run_m, settle_m, dt_s)
     t0 = time.perf_counter()
     parts = simulate_track(study, study.model, lambda f, p: None, lambda: False, start_offset_m=offset_m)
     b = parts.blocks
     row = {
         "constraint": constraint, "start": start, "tangential_contact": contact, "seat": seat,
-        "start_offset_m": offset_m, "run_length_m": run_m, "settle_m": float(study.settle_m),
+        "start_offset_m": offset_m, "run_length_m": run_m, "settle_m": study.settle_distance_m,
         "time_step_s": float(study.time_step_s),
         "fx_rms_n": b["longitudinal_force"]["fluctuation_rms_n"],
         "fx_mean_n": b["longitudinal_force"]["mean_n"],
@@ -94,6 +99,25 @@ def ranking(rows: list[dict]) -> list[str]:
     return [r["constraint"] for r in sorted(rows, key=lambda r: r["fx_rms_n"])]
 
 
+def long_window() -> dict:
+    """The factorial and the start offsets again in the default window (2.4 m run, settle 0.6 m)."""
+    out: dict = {"factorial_long": [], "offset_long": []}
+    for start in ("paper", "moving"):
+        for contact in ("fastsim-transient", "fastsim-steady"):
+            for seat in ("distributed", "points"):
+                rows = [one(c, start, contact, seat, run_m=2.4, settle_m=0.6)[0] for c in CONSTRAINTS]
+                out["factorial_long"].append({"start": start, "tangential_contact": contact, "seat": seat,
+                                              "ranking": ranking(rows), "rows": rows})
+    for offset in (-0.3, 0.3):
+        rows = [one(c, **BASE, offset_m=offset, run_m=2.4, settle_m=0.6)[0] for c in CONSTRAINTS]
+        out["offset_long"].append({"start_offset_m": offset, "ranking": ranking(rows), "rows": rows})
+    data = json.loads(OUT.read_text()) if OUT.exists() else {}
+    data.update(out)
+    OUT.write_text(json.dumps(data, indent=1) + "\n")
+    print(f"wrote {OUT}")
+    return data
+
+
 def main() -> dict:
     out: dict = {"factorial": [], "offset": [], "run_length": [], "settle": [], "time_step": []}
     for start in ("paper", "moving"):
@@ -113,8 +137,9 @@ def main() -> dict:
             for hi in (1.2 - END_MARGIN_M, 2.4 - END_MARGIN_M):
                 out["settle"].append({"constraint": c, "window_m": [lo, hi], **window_figures(parts, lo, hi)})
     out["run_length"].append({"run_length_m": 2.4, "settle_m": 0.4, "ranking": ranking(long_rows), "rows": long_rows})
-    for dt in (4e-6, 2e-6, 1e-6, 5e-7):
-        out["time_step"].append(one("type-I", **BASE, dt_s=dt)[0])
+    for c in CONSTRAINTS:
+        for dt in (8e-6, 4e-6, 2e-6, 1e-6, 5e-7):
+            out["time_step"].append(one(c, **BASE, dt_s=dt)[0])
     OUT.parent.mkdir(exist_ok=True)
     OUT.write_text(json.dumps(out, indent=1) + "\n")
     print(f"wrote {OUT}")
@@ -132,14 +157,33 @@ def _fmt_peaks(row: dict) -> str:
 
 
 def table(data: dict) -> str:
+    lines = []
+    if "factorial_long" in data:
+        lines += ["Default window (2.4 m run, analysed from 0.6 m):", ""]
+        lines += _factorial(data["factorial_long"])
+        lines += ["", "| defaults, variant | Fx RMS I / II / III, N | ranking (best first) |", "|---|---|---|"]
+        for g in data["offset_long"]:
+            by = {r["constraint"]: r for r in g["rows"]}
+            lines.append(f"| start {g['start_offset_m']:+.1f} m from O | "
+                         + " / ".join(f"{by[c]['fx_rms_n']:.1f}" for c in CONSTRAINTS) + f" | {' < '.join(g['ranking'])} |")
+        lines += ["", "Earlier window (1.2 m run, analysed from 0.1 m):", ""]
+    lines += _factorial(data["factorial"])
+    return "\n".join(lines + [_rest(data)])
+
+
+def _factorial(groups: list) -> list:
     lines = ["| start | contact | seat | Fx RMS I / II / III, N | ranking (best first) | Fx peaks, Hz (nearest longitudinal mode), type I / type III |",
              "|---|---|---|---|---|---|"]
-    for g in data["factorial"]:
+    for g in groups:
         by = {r["constraint"]: r for r in g["rows"]}
         rms = " / ".join(f"{by[c]['fx_rms_n']:.1f}" for c in CONSTRAINTS)
         lines.append(f"| {g['start']} | {g['tangential_contact']} | {g['seat']} | {rms} | {' < '.join(g['ranking'])} | "
                      f"{_fmt_peaks(by['type-I'])} / {_fmt_peaks(by['type-III'])} |")
-    lines += ["", "| defaults, variant | Fx RMS I / II / III, N | ranking (best first) |", "|---|---|---|"]
+    return lines
+
+
+def _rest(data: dict) -> str:
+    lines = ["", "| 1.2 m run from 0.1 m, variant | Fx RMS I / II / III, N | ranking (best first) |", "|---|---|---|"]
     for g in data["offset"]:
         by = {r["constraint"]: r for r in g["rows"]}
         lines.append(f"| start {g['start_offset_m']:+.1f} m from O | "
@@ -154,15 +198,21 @@ def table(data: dict) -> str:
         rows = {s["constraint"]: s for s in data["settle"] if tuple(s["window_m"]) == w}
         lines.append(f"| {w[0]:.2f}-{w[1]:.2f} | " + " / ".join(f"{rows[c]['fx_rms_n']:.1f}" for c in CONSTRAINTS)
                      + " | " + " / ".join(f"{rows[c]['fx_mean_n']:.0f}" for c in CONSTRAINTS) + " |")
-    lines += ["", "| time step, us | Fx RMS type I, N | change against 0.5 us |", "|---|---|---|"]
-    ref = data["time_step"][-1]["fx_rms_n"]
-    for r in data["time_step"]:
-        lines.append(f"| {r['time_step_s'] * 1e6:g} | {r['fx_rms_n']:.3f} | {100 * (r['fx_rms_n'] / ref - 1):+.3f} % |")
+    lines += ["", "| time step, us | Fx RMS I / II / III, N | change against 0.5 us, I / II / III |", "|---|---|---|"]
+    steps = sorted({r["time_step_s"] for r in data["time_step"]}, reverse=True)
+    by = {(r["constraint"], r["time_step_s"]): r["fx_rms_n"] for r in data["time_step"]}
+    ref = {c: by[(c, min(steps))] for c in CONSTRAINTS}
+    for dt in steps:
+        lines.append(f"| {dt * 1e6:g} | " + " / ".join(f"{by[(c, dt)]:.3f}" for c in CONSTRAINTS) + " | "
+                     + " / ".join(f"{100 * (by[(c, dt)] / ref[c] - 1):+.3f} %" for c in CONSTRAINTS) + " |")
     return "\n".join(lines)
 
 
 if __name__ == "__main__":
     if "--table" in sys.argv:
         print(table(json.loads(OUT.read_text())))
+    elif "--long" in sys.argv:
+        print(table(long_window()))
     else:
-        print(table(main()))
+        main()
+        print(table(long_window()))

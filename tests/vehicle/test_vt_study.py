@@ -13,7 +13,8 @@ def _study(**extra):
     # The moving start: these checks are about the steady operating point
     # (mean traction over a 0.18 m window, the start state); the paper start,
     # the default, is checked in test_paper_start_defaults below.
-    data = {"kind": "vehicle_track", "model": SMALL, "run_length_m": 0.3, "mode_fmax_hz": 2000.0, "start": "moving"}
+    data = {"kind": "vehicle_track", "model": SMALL, "run_length_m": 0.3, "mode_fmax_hz": 2000.0, "start": "moving",
+            "settle_m": 0.1}
     data.update(extra)
     return parse_study(data)
 
@@ -150,3 +151,11 @@ def test_paper_start_defaults():
 def test_settle_window_is_checked():
     with pytest.raises(ValueError, match="settle_m"):
         parse_study({"kind": "vehicle_track", "model": SMALL, "run_length_m": 0.3, "settle_m": 0.24})
+
+
+def test_default_window():
+    # Default window (docs/vehicle-track.md, settle table): 2.4 m analysed
+    # from 0.6 m; a shorter run keeps at least half of itself.
+    assert parse_study({"kind": "vehicle_track"}).settle_distance_m == 0.6
+    assert parse_study({"kind": "vehicle_track"}).run_length_m == 2.4
+    assert parse_study({"kind": "vehicle_track", "run_length_m": 0.3}).settle_distance_m == pytest.approx(0.15)

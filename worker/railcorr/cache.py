@@ -166,6 +166,11 @@ def _write(path: Path, arrays: dict[str, np.ndarray], canonical: str) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=".npz", dir=path.parent)
     try:
+        # mkstemp makes the file private (0600); an entry is readable like any
+        # file the process writes (umask applies)
+        umask = os.umask(0)
+        os.umask(umask)
+        os.fchmod(fd, 0o644 & ~umask)
         with os.fdopen(fd, "wb") as fh:
             np.savez(fh, **{_KEY_FIELD: np.array(canonical)}, **arrays)
             fh.flush()
