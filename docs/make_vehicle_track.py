@@ -134,7 +134,7 @@ def convergence() -> None:
         out = {}
         for key in ("normal_force_n", "longitudinal_force_n"):
             xs, sig = resample_uniform(xr, r[key], SAMPLE_M, 0.0, 0.48)
-            out[key] = float(np.sqrt(np.mean(bandpass(sig, SAMPLE_M)[xs >= study.settle_m] ** 2)))
+            out[key] = float(np.sqrt(np.mean(bandpass(sig, SAMPLE_M)[xs >= study.settle_distance_m] ** 2)))
         return out, tr.mode_count
 
     modes = {}

@@ -418,6 +418,10 @@ def _check_run_length(run_length_m: float, model: TrackModel) -> None:
         )
 
 
+#: Default analysis settle distance of the rolling studies, m (docs/vehicle-track.md, the settle table).
+DEFAULT_SETTLE_M = 0.6
+
+
 class RollingStudyBase(StrictModel):
     """Parameters shared by every study in which a wheel rolls over the track."""
 
@@ -430,7 +434,11 @@ class RollingStudyBase(StrictModel):
     )
     vehicle: Vehicle = Field(default_factory=Vehicle, description="Vehicle parameters.")
     run_length_m: float = Field(
-        1.2, gt=0.05, le=10.0, description="Distance rolled by the wheel from position O, m."
+        2.4, gt=0.05, le=10.0,
+        description=(
+            "Distance rolled by the wheel from position O, m (2.4 m: after the 0.6 m settle a 1.78 m window, "
+            "22 Hz spectral resolution against the 65 Hz between sleeper-passing harmonics)."
+        ),
     )
     wear_coefficient_m2_per_n: float = Field(
         # The mild regime of the USFD rail wear function, 5.3 ug of rail per J
@@ -474,15 +482,26 @@ class RollingStudyBase(StrictModel):
             "tangential state from step to step) or 'fastsim-steady' (steady FASTSIM at every step)."
         ),
     )
-    settle_m: float = Field(
-        0.1, ge=0.0, le=5.0,
-        description="Distance after position O left out of the analysis (the start-up; it stays in the record), m.",
+    settle_m: float | None = Field(
+        None, ge=0.0, le=5.0,
+        description=(
+            "Distance after position O left out of the analysis (the start-up; it stays in the record), m. "
+            "Default: 0.6 m (where the paper start's transient has rung out: the band-passed force RMS then "
+            "no longer depends on the window, docs/vehicle-track.md), at most half the run."
+        ),
     )
 
     @property
     def speed_m_per_s(self) -> float:
         """Running speed converted to m/s."""
         return self.speed_kmh / 3.6
+
+    @property
+    def settle_distance_m(self) -> float:
+        """``settle_m``, or its default: 0.6 m, at most half of ``run_length_m``, m."""
+        if self.settle_m is not None:
+            return float(self.settle_m)
+        return min(DEFAULT_SETTLE_M, 0.5 * self.run_length_m)
 
     @model_validator(mode="after")
     def _traction_below_friction(self) -> "RollingStudyBase":
@@ -496,7 +515,7 @@ class RollingStudyBase(StrictModel):
     @model_validator(mode="after")
     def _window_left(self) -> "RollingStudyBase":
         # at least 50 mm analysed (the band's wavelengths are 20-80 mm)
-        if self.settle_m > self.run_length_m - 0.02 - 0.05:
+        if self.settle_m is not None and self.settle_m > self.run_length_m - 0.02 - 0.05:
             raise ValueError(
                 f"settle_m: must leave at least 0.05 m of analysis window before the last 0.02 m of the run, i.e. "
                 f"be at most {max(self.run_length_m - 0.07, 0.0):.3f} m for run_length_m {self.run_length_m:g} "

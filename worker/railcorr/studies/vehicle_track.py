@@ -376,7 +376,7 @@ def simulate_track(study, model_spec, progress: Progress, should_stop: ShouldSto
     # over the whole record (so their edge transients fall mostly in the
     # start-up part) and are then cut to the analysis window.
     x_rel = res["x_m"] - x0
-    a0, a1 = float(study.settle_m), run - END_MARGIN_M
+    a0, a1 = study.settle_distance_m, run - END_MARGIN_M
     xs_all, normal_all = resample_uniform(x_rel, res["normal_force_n"], SAMPLE_M, 0.0, a1)
     _, long_all = resample_uniform(x_rel, res["longitudinal_force_n"], SAMPLE_M, 0.0, a1)
     _, creep_all = resample_uniform(x_rel, res["creepage"], SAMPLE_M, 0.0, a1)
@@ -476,7 +476,7 @@ def _method(study, parts: TrackRun | None = None) -> dict[str, Any]:
     """The modelling choices of the run (start, contact, seat, window), echoed in the summary."""
     out = {"start": study.start, "torque_ramp_s": float(study.torque_ramp_s),
            "tangential_contact": study.tangential_contact, "seat": study.model.seat,
-           "settle_m": float(study.settle_m), "time_step_s": float(study.time_step_s),
+           "settle_m": study.settle_distance_m, "time_step_s": float(study.time_step_s),
            "mode_fmax_hz": float(study.mode_fmax_hz)}
     if parts is not None:
         out["reduction_from_cache"] = bool(parts.track.from_cache)
@@ -504,7 +504,7 @@ def run(study, progress: Progress, should_stop: ShouldStop) -> StudyResult:
                              "description": "Wear depth (ny, nx) across the running band (y_m) along the rail."}))
     track = parts.track.reduction
     summary = dict(parts.blocks)
-    summary["analysis_window_m"] = [float(study.settle_m), study.run_length_m - END_MARGIN_M]
+    summary["analysis_window_m"] = [study.settle_distance_m, study.run_length_m - END_MARGIN_M]
     summary["method"] = _method(study, parts)
     summary["mode_matches"] = parts.matches
     summary["modes_kept"] = track.info.get("modes_kept")
@@ -559,5 +559,5 @@ def run_comparison(study, progress: Progress, should_stop: ShouldStop) -> StudyR
     return StudyResult(summary={"results": results, "ranking": ranking,
                                 "ranking_by": "longitudinal_force.fluctuation_rms_n (smallest first)",
                                 "method": _method(study),
-                                "analysis_window_m": [float(study.settle_m), study.run_length_m - END_MARGIN_M]},
+                                "analysis_window_m": [study.settle_distance_m, study.run_length_m - END_MARGIN_M]},
                        items=items)
