@@ -45,6 +45,25 @@ def test_good_small_file_reads(tmp_path):
     np.testing.assert_allclose(rec.acceleration_m_per_s2, acc, rtol=1e-10, atol=1e-14)
 
 
+def test_binary_58b_reads_exactly(tmp_path):
+    import pyuff
+
+    force, acc, fs, rows, ref = small_records()
+    sets = _good_sets()
+    for d in sets:
+        d["binary"] = 1
+    path = tmp_path / "binary.uff"
+    pyuff.UFF(str(path)).write_sets(sets, mode="add")
+    rec = read_test([path])
+    # doubles written as bytes: no rounding at all
+    np.testing.assert_array_equal(rec.acceleration_m_per_s2, acc)
+    np.testing.assert_array_equal(rec.force_n, force)
+    cut = tmp_path / "binary_cut.uff"
+    cut.write_bytes(path.read_bytes()[:3000])
+    with pytest.raises(MeasurementError, match="truncated"):
+        read_test([cut])
+
+
 def test_truncated_uff(tmp_path, capsys):
     force, acc, fs, rows, ref = small_records()
     path = write_time_uff(tmp_path / "full.uff", force, acc, fs, rows, ref)

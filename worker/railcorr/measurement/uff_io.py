@@ -167,7 +167,7 @@ def iter_uff_blocks(path: str | Path, progress: Callable[[float], None] | None =
             if binary:
                 fields = head[7:].split()
                 try:
-                    n_ascii, n_bytes = int(fields[3]), int(fields[4])
+                    n_ascii, n_bytes = int(fields[2]), int(fields[3])
                 except (IndexError, ValueError):
                     raise MeasurementError(where, "binary header", "cannot read the line and byte counts of a 58b header") from None
                 for _ in range(n_ascii):
