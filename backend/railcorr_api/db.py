@@ -53,6 +53,13 @@ def make_engine(url: str) -> Engine:
             cur.execute("PRAGMA busy_timeout=30000")
             cur.close()
 
+        # Writers of this process queue on a lock of their own before BEGIN
+        # IMMEDIATE: woken the moment the previous one commits, instead of
+        # SQLite's busy handler polling with sleeps of up to 100 ms (which, at
+        # 50 clients, let a few submissions wait past 10 s). Other processes
+        # (the worker) still meet the busy timeout.
+        writer_lock = threading.Lock()
+
         @event.listens_for(engine, "begin")
         def _sqlite_begin(conn):  # pragma: no cover - trivial
             # A write transaction takes the write lock at BEGIN (waiting up to
@@ -61,8 +68,23 @@ def make_engine(url: str) -> Engine:
             # after its first read (SQLITE_BUSY_SNAPSHOT is not retried).
             if conn.get_execution_options().get("railcorr_read_only"):
                 conn.exec_driver_sql("BEGIN")
-            else:
+                return
+            if not writer_lock.acquire(timeout=30):
+                raise TimeoutError("no turn to write to the SQLite database within 30 s")
+            conn.info["railcorr_writer"] = True
+            try:
                 conn.exec_driver_sql("BEGIN IMMEDIATE")
+            except BaseException:
+                conn.info.pop("railcorr_writer", None)
+                writer_lock.release()
+                raise
+
+        def _end(conn):  # pragma: no cover - trivial
+            if conn.info.pop("railcorr_writer", None):
+                writer_lock.release()
+
+        event.listen(engine, "commit", _end)
+        event.listen(engine, "rollback", _end)
 
         return engine
     return create_engine(url, pool_pre_ping=True, **pool)

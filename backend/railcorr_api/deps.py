@@ -50,33 +50,41 @@ def _unauthorized() -> HTTPException:
     return HTTPException(401, "invalid or expired token", headers={"WWW-Authenticate": "Bearer"})
 
 
-def _resolve(request: Request, session: Session, *, allow_link: bool) -> ApiToken:
-    rt = get_runtime(request)
-    row = None
+def _lookup(request: Request, session: Session, allow_link: bool) -> ApiToken | None:
     token = bearer(request)
+    row = None
     if token:
         row = token_row(session, token)
+    elif request.cookies.get(SESSION_COOKIE):
+        row = token_for_session(session, request.cookies[SESSION_COOKIE])
+    if row is None and not token and allow_link and "sig" in request.query_params:
+        row = verify_link(session, request.url.path, list(request.query_params.multi_items()))
+    if row is not None:
+        _ = row.user.team  # loaded now: the route may use it after this session closed
+    return row
+
+
+def _resolve(request: Request, session: Session, *, allow_link: bool) -> ApiToken:
+    rt = get_runtime(request)
+    if request.method in ("GET", "HEAD"):
+        row = _lookup(request, session, allow_link)
     else:
-        cookie = request.cookies.get(SESSION_COOKIE)
-        if cookie:
-            row = token_for_session(session, cookie)
-        if row is None and allow_link and "sig" in request.query_params:
-            row = verify_link(session, request.url.path, list(request.query_params.multi_items()))
+        # A writing request looks the token up in a short read-only session of
+        # its own, so that its write transaction (on SQLite: the database's
+        # write lock) starts only when the route writes, not during
+        # authentication and input parsing.
+        with db.session_scope(rt.url, read_only=True) as s:
+            row = _lookup(request, s, allow_link)
     if row is None:
         raise _unauthorized()
     if needs_touch(row):
-        if request.method in ("GET", "HEAD"):
-            # A short write of its own, so that a read-only request stays
-            # read-only (its snapshot does not block this writer).
-            try:
-                with db.session_scope(rt.url) as s:
-                    touch_token(s, row.id)
-            except Exception:  # bookkeeping only: never fail a request for it
-                pass
-        else:
-            # A writing request already holds the write lock (SQLite): a
-            # second writer here would wait for it forever.
-            touch_token(session, row.id)
+        # A short write of its own (the request's session has not written yet,
+        # or is read-only), at most once a minute per token.
+        try:
+            with db.session_scope(rt.url) as s:
+                touch_token(s, row.id)
+        except Exception:  # bookkeeping only: never fail a request for it
+            pass
     request.state.token_id = row.id
     return row
 
