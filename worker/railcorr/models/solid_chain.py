@@ -257,7 +257,49 @@ def finish_component(piece: Piece, rail_K, rail_M, left_nodes, right_nodes, extr
         extra_mass = (P @ M @ P).tocsr()
     fam = rail_family_operators(piece, rail_M, free, extra_mass)
     R, xs = crown_output_rows(piece, free)
-    comp = cms.Component(K=K, M=M, C=C, left=boundary(left_nodes), right=boundary(right_nodes), outputs=R, family_mass=fam)
+
+    def rigid(nodes_and_extra):
+        # Rigid-body motions of a cut (translations, rotations about the
+        # cut centre), on its free dofs in the order of boundary(); extra
+        # dofs (a beam node) follow their rigid motion from extra_points.
+        nodes, extra = nodes_and_extra
+        if nodes is None:
+            return None
+        xyz = piece.mesh.nodes_xyz_m[np.asarray(nodes)]
+        p = xyz - np.array([xyz[0, 0], 0.0, 0.0])
+        cols = []
+        for t in range(6):
+            disp = np.zeros((len(nodes), 3))
+            if t < 3:
+                disp[:, t] = 1.0
+            else:
+                axis = np.zeros(3)
+                axis[t - 3] = 1.0
+                disp = np.cross(axis, p)
+            col = [disp.ravel()]
+            for e in extra:
+                x, y, z, local = piece_extra_points[int(e)]
+                if local < 3:
+                    if t < 3:
+                        col.append([1.0 if int(local) == t else 0.0])
+                    else:
+                        axis = np.zeros(3)
+                        axis[t - 3] = 1.0
+                        col.append([np.cross(axis, [x - xyz[0, 0], y, z])[int(local)]])
+                else:
+                    col.append([1.0 if (t >= 3 and int(local) - 3 == t - 3) else 0.0])
+            cols.append(np.concatenate(col))
+        V = np.column_stack(cols)
+        d = np.concatenate([(3 * np.asarray(nodes)[:, None] + np.arange(3)).ravel(), np.asarray(extra, int)])
+        V = V[index[d] >= 0]
+        # Half section: only the symmetric motions (x, z translation, pitch).
+        return V[:, [0, 2, 4]] if piece.half else V
+
+    piece_extra_points = getattr(piece, "extra_points", {})
+    comp = cms.Component(
+        K=K, M=M, C=C, left=boundary(left_nodes), right=boundary(right_nodes), outputs=R, family_mass=fam,
+        left_rigid=rigid(left_nodes), right_rigid=rigid(right_nodes),
+    )
     return comp, xs
 
 

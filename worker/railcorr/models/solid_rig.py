@@ -101,6 +101,11 @@ def build_bay(spec: RigModel, section, x0_m: float, x1_m: float, supports_m, val
     bdofs = piece.add_extra(free_b.size)
     bindex = -np.ones(6 * len(xb), int)
     bindex[free_b] = bdofs
+    # Beam dof positions, for the rigid-body motions of the cuts (solid_chain.finish_component).
+    piece.extra_points = {
+        int(bindex[6 * k + loc]): (float(xb[k]), 0.0, -half_depth, loc)
+        for k in (0, len(xb) - 1) for loc in range(6) if bindex[6 * k + loc] >= 0
+    }
     for which, mat in (("K", Kb), ("M", Mb), ("C", Cb)):
         coo = sp.coo_matrix(mat)
         piece.add(which, bdofs[coo.row], bdofs[coo.col], coo.data)

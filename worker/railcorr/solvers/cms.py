@@ -54,7 +54,9 @@ class Component:
     coordinates (read-out points); ``family_mass`` per name of
     :data:`FAMILY_NAMES` a sparse (n, n) matrix, or a pair ``(A, w)``
     meaning ``A^T diag(w) A``, whose quadratic form is the kinetic energy
-    (x 2 / omega^2) counted in that family.
+    (x 2 / omega^2) counted in that family. ``left_rigid`` /
+    ``right_rigid`` (nb_side, k): rigid-body motions of each cut, which the
+    interface basis of :func:`characteristic_modes` then contains exactly.
     """
 
     K: sp.spmatrix
@@ -64,6 +66,8 @@ class Component:
     right: np.ndarray
     outputs: sp.spmatrix | None = None
     family_mass: dict = field(default_factory=dict)
+    left_rigid: np.ndarray | None = None
+    right_rigid: np.ndarray | None = None
 
     @property
     def n(self) -> int:
@@ -125,7 +129,7 @@ def craig_bampton(
             mg = M[bs][:, bs].toarray() + M[bs][:, i] @ pc
             mg = mg + mg.T - M[bs][:, bs].toarray() + pc.T @ (Mii @ pc)
             blocks += [_sym(kg), _sym(mg)]
-        psi_l, psi_r = interface(*blocks)
+        psi_l, psi_r = interface(*blocks, rigid_ll=comp.left_rigid, rigid_rr=comp.right_rigid)
     elif interface is None:
         psi_l, psi_r = None, None
     else:
@@ -219,6 +223,13 @@ def _fixed_interface_modes(Kii, Mii, lu, cutoff_hz: float):
     return vals[keep], vecs[:, keep]
 
 
+def _m_orthonormal(V: np.ndarray, M: np.ndarray) -> np.ndarray:
+    """Columns of ``V`` made M-orthonormal (Gram-Schmidt by a Cholesky of the Gram matrix)."""
+    G = _sym(V.T @ M @ V)
+    L = np.linalg.cholesky(G)
+    return np.linalg.solve(L, V.T).T
+
+
 def characteristic_modes(count: int) -> Callable:
     """An ``interface`` chooser for :func:`craig_bampton`: ``count`` characteristic constraint modes.
 
@@ -229,14 +240,30 @@ def characteristic_modes(count: int) -> Callable:
     uses that side alone.
     """
 
-    def choose(k_ll, m_ll, k_rr, m_rr):
+    def choose(k_ll, m_ll, k_rr, m_rr, rigid_ll=None, rigid_rr=None):
         ks = [k for k in (k_ll, k_rr) if k is not None]
         ms = [mm for mm in (m_ll, m_rr) if mm is not None]
         if not ks:
             return None, None
-        kc, mc = sum(ks), sum(ms)
+        kc, mc = _sym(sum(ks)), _sym(sum(ms))
         c = int(min(count, kc.shape[0]))
-        _, psi = sla.eigh(_sym(kc), _sym(mc), subset_by_index=(0, c - 1))
+        rigid = rigid_rr if rigid_rr is not None else rigid_ll
+        if rigid is None or rigid.shape[1] == 0:
+            _, psi = sla.eigh(kc, mc, subset_by_index=(0, c - 1))
+        else:
+            # The cut's rigid-body motions first (so that the chain keeps exact
+            # rigid-body modes and static load paths), then the characteristic
+            # modes of the cut in the M-orthogonal complement.
+            R = _m_orthonormal(np.asarray(rigid, float), mc)
+            P = np.eye(kc.shape[0]) - R @ (R.T @ mc)
+            kp, mp = P.T @ kc @ P, P.T @ mc @ P
+            # Complement: eigenvectors of the projected pencil; the rigid
+            # directions become (0, 0) pairs there, so regularise M with them.
+            mp = mp + mc @ R @ R.T @ mc
+            _, vecs = sla.eigh(_sym(kp), _sym(mp), subset_by_index=(0, c - 1))
+            vecs = P @ vecs
+            keep = np.linalg.norm(vecs, axis=0) > 1e-8 * np.linalg.norm(vecs)
+            psi = _m_orthonormal(np.hstack([R, vecs[:, keep]]), mc)[:, :c]
         return (psi if k_ll is not None else None), (psi if k_rr is not None else None)
 
     return choose
