@@ -308,7 +308,8 @@ class DiscriminatedWidget extends Widget {
     // Keep the order of oneOf (pydantic's order is the schema author's).
     const order = (schema.oneOf || []).map((o) => Object.keys(this.mapping).find((t) => this.mapping[t] === o.$ref));
     this.tags = order.filter(Boolean).length === tags.length ? order : tags;
-    const initialTag = initial && initial[this.prop] && this.mapping[initial[this.prop]] ? initial[this.prop] : this.defaultTag(schema);
+    this.defaultChoice = this.defaultTag(schema);
+    const initialTag = initial && initial[this.prop] && this.mapping[initial[this.prop]] ? initial[this.prop] : this.defaultChoice;
     const id = newId("in");
     const tagPath = path ? `${path}.${this.prop}` : this.prop;
     this.select = h("select", { id, name: tagPath, "data-path": tagPath });
@@ -321,6 +322,12 @@ class DiscriminatedWidget extends Widget {
     // both branches have; the other fields take the new branch's defaults
     // (a default of one preset is no choice of the user's for another).
     this.touched = new Set();
+    // Values of the run "Edit as new" started from count as the user's.
+    const mark0 = (value, path) => {
+      if (value && typeof value === "object" && !Array.isArray(value)) for (const [k, v] of Object.entries(value)) mark0(v, path ? `${path}.${k}` : k);
+      else if (path && !Array.isArray(value)) this.touched.add(path);
+    };
+    if (initial && typeof initial === "object") mark0(initial, path);
     this.select.addEventListener("change", () => this.show(this.select.value, this.typedValues()));
     const label = h("label", { for: id }, form.discriminatorLabel(this.prop, schema, name));
     this.branchHolder = h("div.branch");
@@ -339,27 +346,39 @@ class DiscriminatedWidget extends Widget {
     );
     this.show(initialTag, initial);
   }
-  /** {relative.path: value} of the fields the user changed, as a nested object (list entries are not carried). */
+  /**
+   * The values worth keeping when the branch changes, as a nested object:
+   * every field the user changed, and those that came from the run "Edit as
+   * new" started from. List entries are not carried.
+   */
   typedValues() {
     const out = { [this.prop]: this.select.value };
     const prefix = this.path ? `${this.path}.` : "";
-    const widgets = new Map([...this.form.widgets].map((w) => [w.path, w]));
-    for (const path of this.touched) {
-      if (!path.startsWith(prefix)) continue;
+    const put = (path, value) => {
       const rel = path.slice(prefix.length).split(".");
-      if (!rel.length || rel.some((k) => /^\d+$/.test(k))) continue;
-      let value;
-      const w = widgets.get(path);
-      try {
-        // A nested discriminator (model.preset) is a select of its widget, not a widget.
-        value = w && !(w instanceof DiscriminatedWidget) ? w.getValue() : this.branchHolder.querySelector(`select[data-path="${path}"]`)?.value;
-      } catch {
-        continue;
-      }
-      if (value === undefined) continue;
+      if (!rel.length || rel.some((k) => /^\d+$/.test(k) || k === "")) return;
       let node = out;
       for (const k of rel.slice(0, -1)) node = node[k] && typeof node[k] === "object" ? node[k] : (node[k] = {});
       node[rel[rel.length - 1]] = value;
+    };
+    for (const w of this.form.widgets) {
+      if (w === this || !w.path.startsWith(prefix) || w.path === this.path) continue;
+      if (w instanceof DiscriminatedWidget) {
+        // A nested discriminator (model.preset): its select.
+        const path = `${w.path}.${w.prop}`;
+        if (this.touched.has(path)) put(path, w.select.value);
+        continue;
+      }
+      if (!this.touched.has(w.path)) continue;
+      if (!(w instanceof NumberWidget || w instanceof EnumWidget || w instanceof TextWidget || w instanceof BooleanWidget)) continue;
+      let value;
+      try {
+        value = w.getValue();
+      } catch {
+        continue;
+      }
+      if (value === undefined || value === CUSTOM) continue;
+      put(w.path, value);
     }
     return out;
   }
