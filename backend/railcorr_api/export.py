@@ -42,7 +42,10 @@ def formats_for(item_type: str, meta: dict[str, Any], shapes: dict[str, list[int
         formats.insert(1, "csv")
     if item_type == "table" and not shapes:
         formats.remove("npy")
-    if item_type in ("frf", "modes") or (item_type == "signals" and _axis_name(meta, shapes) is not None) or (
+    axis = _axis_name(meta, shapes)
+    # UFF 58 holds 1-D records: a signals item needs one aligned with its axis (a wear map has none).
+    one_d = axis is not None and any(k != axis and len(v) == 1 and v == shapes[axis] for k, v in shapes.items())
+    if item_type in ("frf", "modes") or (item_type == "signals" and one_d) or (
             item_type == "spectrum" and "wavelength_m" in shapes):
         formats.append("uff")
     return formats

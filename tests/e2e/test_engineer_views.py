@@ -319,3 +319,4 @@ def test_mac_matrix_between_two_runs(page, service, helpers, hammer_run):
     assert all(abs(z[i][i] - 1) < 1e-5 for i in range(n))
     assert all(abs(z[i][j] - z[j][i]) < 1e-9 and -1e-12 <= z[i][j] <= 1 + 1e-9 for i in range(n) for j in range(n))
     assert "MAC" in page.evaluate("document.querySelector('.plot[data-kind=mac]').layout.title.text")
+    helpers.shot(page, "compare-mac")

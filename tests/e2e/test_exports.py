@@ -149,3 +149,16 @@ def test_display_form_sends_the_rows_asked_for_and_thins_long_axes():
     assert thin["meta"]["decimated_from"] == 20000
     assert len(thin["arrays"]["time_s"]) <= 620
     assert max(thin["arrays"]["force_n"]) == 5.0
+
+
+def test_wear_map_csv_names_each_row_and_has_no_uff():
+    """A 2-D map (wear across the running band, rows over y): one labelled column per row, lengths in mm."""
+    from railcorr import export_files
+
+    y = np.array([-0.005, 0.0, 0.0125])
+    item = ResultItem("wear_map", "signals", {"x_m": np.linspace(0.0, 1.0, 5), "y_m": y, "wear_m": np.ones((3, 5))},
+                      {"axis": "x_m", "rows": [{"y_m": float(v)} for v in y]})
+    table = pd.read_csv(io.StringIO(export_files.item_to_csv(item)))
+    assert list(table.columns) == ["x [m]", "wear y = -5 mm [m]", "wear y = 0 mm [m]", "wear y = 12.5 mm [m]"]
+    assert not export_files.has_uff(item)
+    assert "uff" not in export.formats_for("signals", item.meta, {k: list(v.shape) for k, v in item.arrays.items()})

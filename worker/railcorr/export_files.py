@@ -119,7 +119,7 @@ def _row_labels(item: ResultItem, name: str, count: int, n_axis: int) -> list[st
             if "position" in r:
                 out.append(f"p{int(r['position']):02d}{r.get('direction', '')}")
             else:
-                out.append(" ".join(f"{k}={v}" for k, v in r.items()))
+                out.append(" ".join(_labelled_value(k, v) for k, v in r.items()))
         return out
     # e.g. a wear map over (y across the rail, x along it): label each row by its y.
     for other, arr in item.arrays.items():
@@ -132,6 +132,16 @@ def _row_labels(item: ResultItem, name: str, count: int, n_axis: int) -> list[st
             return [f"{label} = {v * 1000:.6g} mm" for v in values]
         return [f"{label} = {v:.6g}{(' ' + unit) if unit else ''}" for v in values]
     return [f"row {i + 1}" for i in range(count)]
+
+
+def _labelled_value(name: str, value: Any) -> str:
+    """``"y = 12.5 mm"`` for ``("y_m", 0.0125)``: a row named by its value, lengths in mm."""
+    label, unit = name_unit(name)
+    if isinstance(value, (int, float)) and not isinstance(value, bool):
+        if unit == "m":
+            return f"{label} = {value * 1000:.6g} mm"
+        return f"{label} = {value:.6g}{(' ' + unit) if unit else ''}"
+    return f"{label} = {value}"
 
 
 def modes_csv(item: ResultItem, damping_ratio: float | None = None) -> str:
@@ -332,7 +342,11 @@ def has_uff(item: ResultItem) -> bool:
     if item.type in ("frf", "modes"):
         return True
     if item.type == "signals":
-        return axis_name(item) is not None
+        axis = axis_name(item)
+        if axis is None:
+            return False
+        n = np.shape(item.arrays[axis])[0]
+        return any(k != axis and np.ndim(a) == 1 and np.shape(a)[0] == n for k, a in item.arrays.items())
     if item.type == "spectrum":
         return "wavelength_m" in item.arrays
     return False
