@@ -13,7 +13,8 @@ x-railcorr-env: &railcorr-env
   RAILCORR_QUEUE_NAME: railcorr
   RAILCORR_DATA_DIR: /var/lib/railcorr
   RAILCORR_RUN_TIME_LIMIT_S: ${RAILCORR_RUN_TIME_LIMIT_S:-3600}
-  RAILCORR_STALE_AFTER_S: ${RAILCORR_STALE_AFTER_S:-120}
+  # A run (or worker) is lost after this many missed heartbeats (5 s each).
+  RAILCORR_STALE_AFTER_HEARTBEATS: ${RAILCORR_STALE_AFTER_HEARTBEATS:-6}
   RAILCORR_MAX_ATTEMPTS: ${RAILCORR_MAX_ATTEMPTS:-3}
   # The migrate service owns schema changes; API replicas must not race it.
   RAILCORR_AUTO_MIGRATE: "false"

@@ -72,6 +72,8 @@ def test_compose_file():
     settings = Settings(**{k[len("RAILCORR_"):].lower(): v for k, v in env.items() if k.startswith("RAILCORR_")})
     assert settings.auto_migrate is False
     assert settings.broker_transport_options["visibility_timeout"] > settings.hard_time_limit_s
+    # A dead worker's run is noticed after a few heartbeats, not minutes (issue 10).
+    assert settings.effective_stale_after_s <= 60
     dockerfile = (ROOT / "docker" / "Dockerfile").read_text()
     assert "pip install" in dockerfile and "railcorr_api.api:app" in dockerfile
 
