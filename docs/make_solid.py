@@ -147,10 +147,67 @@ def rig_comparison():
         print(name, "solid", np.round(fs[qs[c] > 0.6][:8]), "beam", np.round(fb[qb[c] > 0.6][:8]))
 
 
+def _run(spec: dict):
+    from railcorr.schema import parse_study
+    from railcorr.studies import run_study
+
+    t = time.perf_counter()
+    res = run_study(parse_study(spec))
+    return res, time.perf_counter() - t
+
+
+def studies(out_path: Path = Path(__file__).parent / "solid_studies.json"):
+    """Beam vs solid: track modal (types I, II, 100 MN/m) and rig hammer x (types 1-5).
+
+    Writes the numbers of the docs/solid.md tables to ``solid_studies.json``
+    (longitudinal-family modes of the track below 2.5 kHz; driving-point
+    peaks of the rig's x hammer test to 10 kHz with their families).
+    """
+    import json
+
+    rows = json.loads(out_path.read_text()) if out_path.exists() else {}
+    track_cases = {
+        "type-I": "type-I",
+        "type-II": "type-II",
+        "100 MN/m": {"stiffness_n_per_m": 1.0e8, "damping_ns_per_m": 0.0},
+    }
+    for label, lon in track_cases.items():
+        for fid in ("beam", "solid"):
+            key = f"track {label} {fid}"
+            if key in rows:
+                continue
+            res, wall = _run({"kind": "modal", "model": {"preset": "paper-track", "longitudinal": lon, "fidelity": fid}, "fmax_hz": 2500.0})
+            modes = res.summary["modes"]
+            rows[key] = dict(
+                wall_s=round(wall, 1),
+                longitudinal_hz=[m["frequency_hz"] for m in modes if m["family"] == "longitudinal"],
+                family_counts=res.summary["family_counts"],
+                model=res.summary["model"].get("solid"),
+            )
+            out_path.write_text(json.dumps(rows, indent=1))
+            print(key, rows[key]["wall_s"], rows[key]["longitudinal_hz"][:12], flush=True)
+    for c in (1, 2, 3, 4, 5):
+        for fid in ("beam", "solid"):
+            key = f"rig {c} {fid}"
+            if key in rows:
+                continue
+            res, wall = _run({"kind": "hammer", "model": {"preset": "paper-rig", "constraint": c, "fidelity": fid}, "direction": "x", "fmax_hz": 10000.0})
+            rows[key] = dict(
+                wall_s=round(wall, 1),
+                peaks=[(p["frequency_hz"], p["family"]) for p in res.summary["peaks"]],
+                family_counts=res.summary["family_counts"],
+                model=res.summary["model"].get("solid"),
+            )
+            out_path.write_text(json.dumps(rows, indent=1))
+            print(key, rows[key]["wall_s"], rows[key]["peaks"][:10], flush=True)
+
+
 if __name__ == "__main__":
     import sys
 
     if "--rig" in sys.argv:
         rig_comparison()
+    elif "--studies" in sys.argv:
+        studies()
     else:
         main()

@@ -81,6 +81,9 @@ def simulate(study: Any, progress: Progress, should_stop: ShouldStop) -> dict:
     from ..solvers.impact import simulate_impact
     from .modal import is_solid, model_modes
 
+    spec = study.model
+    if getattr(spec, "fidelity", "beam") == "solid" and spec.solid_half_section and study.direction == "y":
+        raise ValueError("direction: a lateral (y) hammer needs model.solid_half_section = false (the half section has no lateral motion)")
     progress(0.0, "assembling")
     model = build_model(study.model, progress=scaled(progress, 0.0, 0.45))
     check_stop(should_stop)
@@ -94,8 +97,6 @@ def simulate(study: Any, progress: Progress, should_stop: ShouldStop) -> dict:
     positions = np.asarray(model.positions_m, dtype=float)
     exc_index = study.excitation_position - 1
     exc_x_m = float(positions[exc_index])
-    if is_solid(model) and model.half and study.direction == "y":
-        raise ValueError("direction: a lateral (y) hammer needs model.solid_half_section = false (the half section has no lateral motion)")
     out_op = sp.vstack([model.readout_operator(d) for d in DIRECTIONS]).tocsr()
     in_op = model.displacement_operator([exc_x_m], study.direction, "head_top")
     eta = float(model.loss_factor)
