@@ -17,10 +17,7 @@ from pydantic import ValidationError
 
 from .schema import TrackModel, RigModel, format_validation_error, parse_study, study_json_schema
 
-PRESETS = {
-    "paper-track": (TrackModel, "Ballasted track of paper section 2.1.1: 20.54 m 54E1 rail, 34 spans of 0.6 m."),
-    "paper-rig": (RigModel, "Laboratory rig of paper section 2.3: 1.6 m 1/5-scale rail, 8 constraints on an I-beam."),
-}
+from .models.presets import PRESETS  # noqa: E402,F401 (the presets live in the models layer; old imports keep working)
 
 
 def _fail(errors: list[dict[str, str]]) -> int:
