@@ -78,6 +78,9 @@ def summary(benchmarks: dict) -> dict:
         "load_50_clients_errors_postgres_redis": get("load", "team", "errors"),
         "load_p95_over_health_p95_sqlite": get("load", "embedded", "p95_ratio_to_health"),
         "load_p95_over_health_p95_postgres_redis": get("load", "team", "p95_ratio_to_health"),
+        "solid_track_modal_cold_over_beam": get("solid", "cases", "track-modal", "solid_cold_over_beam"),
+        "solid_track_modal_cached_over_beam": get("solid", "cases", "track-modal", "solid_cached_over_beam"),
+        "solid_rig_hammer_cold_over_beam": get("solid", "cases", "rig-hammer", "solid_cold_over_beam"),
     }
 
 

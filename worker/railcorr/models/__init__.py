@@ -39,12 +39,15 @@ def build_model(spec: TrackModel | RigModel, progress=None) -> FEModel:
     if isinstance(spec, TrackModel):
         from .track import build_track
 
-        return build_track(spec)
-    if isinstance(spec, RigModel):
+        model = build_track(spec)
+    elif isinstance(spec, RigModel):
         from .rig import build_rig
 
-        return build_rig(spec)
-    raise TypeError(f"unknown model spec {type(spec).__name__}")
+        model = build_rig(spec)
+    else:
+        raise TypeError(f"unknown model spec {type(spec).__name__}")
+    model.info.setdefault("fidelity", "beam")  # the run page and the archive show which fidelity ran
+    return model
 
 
 __all__ = ["build_model", "FEModel", "FAMILY_NAMES"]
