@@ -136,7 +136,8 @@ def parse_rows(item: ResultItem, text: str | None) -> list[int] | None:
     return out
 
 
-def display_json(item: ResultItem, max_points: int | None = None, rows: list[int] | None = None) -> dict[str, Any]:
+def display_json(item: ResultItem, max_points: int | None = None, rows: list[int] | None = None,
+                 line: int | None = None) -> dict[str, Any]:
     """The JSON form for drawing: only the chosen rows of 2-D FRF arrays, long axes thinned.
 
     ``rows``: indices of the response rows of an ``frf`` item to send (the
@@ -145,11 +146,25 @@ def display_json(item: ResultItem, max_points: int | None = None, rows: list[int
     points by keeping, in each bucket of consecutive samples, the first, the
     smallest and the largest value of every aligned array (peaks and troughs
     stay visible; ``meta["decimated_from"]`` gives the original length).
+    ``line``: one line of the axis only (every row at one frequency: the
+    operating deflection shape in x, y and z from an FRF item).
     Values are rounded to 7 significant digits (float32 precision, far below
     what a plot shows) to keep the text short.
     """
     arrays = dict(item.arrays)
     meta = dict(item.meta)
+    if line is not None:
+        axis = meta.get("axis") if meta.get("axis") in arrays else None
+        n = np.shape(arrays[axis])[0] if axis is not None else 0
+        if not 0 <= line < n:
+            raise ValueError(f"line must be between 0 and {n - 1}")
+        for name, arr in list(arrays.items()):
+            a = np.asarray(arr)
+            if a.ndim >= 1 and a.shape[0] == n:
+                arrays[name] = a[line:line + 1]
+            elif a.ndim == 2 and a.shape[1] == n:
+                arrays[name] = a[:, line:line + 1]
+        meta["line"] = int(line)
     if item.type == "frf" and rows is not None:
         count = min((np.shape(a)[0] for a in arrays.values() if np.ndim(a) == 2), default=0)
         sent = sorted(set(r for r in rows if 0 <= r < count))

@@ -344,26 +344,69 @@ function renderOds(card, item, ctx = {}) {
     }
   });
   let index = start;
+  // The full shape at the chosen line: H of every response (x, y, z at each
+  // accelerometer) from the run's FRF item, when it has one on the same lines.
+  let full = null;
+  const fromFrf = (line) => {
+    if (!line) return null;
+    const rows = line.meta?.rows || [];
+    const rec = line.arrays?.receptance_m_per_n;
+    if (!rows.length || !isComplex(rec)) return null;
+    const amp = {};
+    rows.forEach((r, k) => {
+      const p = xs.findIndex((x) => Math.abs(x - r.x_m) < 1e-9);
+      if (p < 0 || !r.direction) return;
+      amp[r.direction] ??= { re: xs.map(() => 0), im: xs.map(() => 0) };
+      amp[r.direction].re[p] = rec.re[k][0];
+      amp[r.direction].im[p] = rec.im[k][0];
+    });
+    return Object.keys(amp).length ? amp : null;
+  };
+  const viewsOf = (amp) => ["x", "z", "y", "xz", "xy"].filter((v) => [...v].every((c) => amp[c]));
   const viewer = shapeViewer(card, {
     itemName: item.name,
     kind: "ods",
     supports: rigSupports(ctx.run?.spec?.model),
-    getShape: () => ({
-      xs,
-      // Paper Eq. 3: the ODS is Im(H) in the excited direction; as a
-      // standing wave it is drawn as Im(H) cos(phi).
-      amp: { [direction]: { re: values[index], im: values[index].map(() => 0) } },
-      views: direction === "x" ? ["x"] : [direction],
-      title: `ODS at ${fmt(f[index], 5)} Hz`,
-      quantity: `Im(H) in ${direction}`,
-      unit: unit || "m/N",
-    }),
+    defaultView: direction,
+    getShape: () => (full
+      ? {
+          xs,
+          // Re(H e^{i phi}) of the receptance at this line, every direction measured.
+          amp: full,
+          views: viewsOf(full),
+          defaultView: direction,
+          title: `ODS at ${fmt(f[index], 5)} Hz`,
+          quantity: "Re(H·e^iφ)",
+          unit: "m/N",
+        }
+      : {
+          xs,
+          // Paper Eq. 3: the ODS is Im(H) in the excited direction; as a
+          // standing wave it is drawn as Im(H) cos(phi).
+          amp: { [direction]: { re: values[index], im: values[index].map(() => 0) } },
+          views: [direction],
+          title: `ODS at ${fmt(f[index], 5)} Hz`,
+          quantity: `Im(H) in ${direction}`,
+          unit: unit || "m/N",
+        }),
   });
-  const picker = frequencyPicker(f, peaks, (i) => {
+  let asked = 0;
+  const picker = frequencyPicker(f, peaks, async (i) => {
     index = i;
+    const mine = ++asked;
+    full = null;
+    if (ctx.frfLine) {
+      try {
+        const line = await ctx.frfLine(i, f[i]);
+        if (mine !== asked) return;
+        full = fromFrf(line);
+      } catch {
+        full = null; // the Im(H) shape of the ODS item is drawn instead
+      }
+    }
     viewer.refresh();
   }, start);
-  card.querySelector(".controls").before(picker.el, h("p.help", {}, `The ODS (paper Eq. 3) is Im(H) of the response in ${direction} to the impact, at every accelerometer; type a frequency or choose a peak, then Play animates it over one cycle with fixed axes.`));
+  card.querySelector(".controls").before(picker.el, h("p.help", {}, `The operating deflection shape at one frequency: the receptance H of every accelerometer in x, y and z to the impact in ${direction} (paper Eq. 3 plots its imaginary part), drawn on the rail; type a frequency or choose a peak, pick the components, then Play animates it over one cycle of phase with fixed axes.`));
   picker.pick(f[start], peaks.length > 0);
 }
 

@@ -422,6 +422,12 @@ def test_compare_overlays_frfs_and_contact_forces(page, service, helpers):
         assert all(n > 10 for n in trace_points(page, f".plot[data-kind={kind}]"))
     assert "dB re 1 m/N" in page.evaluate("document.querySelector('.plot[data-kind=compare]').layout.yaxis.title.text")
     helpers.shot(page, "compare-frf")
+    # The mode shapes of the two constraints: the MAC matrix under the mode frequencies.
+    page.select_option("#cmp-item", label="modes (modes)")
+    page.wait_for_selector(".plot[data-kind=mac] .main-svg")
+    z = page.evaluate("document.querySelector('.plot[data-kind=mac]').data[0].z")
+    assert z and all(0 <= v <= 1 + 1e-9 for row in z for v in row)
+    helpers.shot(page, "compare-mac")
     # Longitudinal force of two track constraints.
     page.goto(f"{service.base_url}/#/compare?ids={','.join(rolling)}")
     page.wait_for_selector(".plot[data-kind=compare] .main-svg")

@@ -175,6 +175,12 @@ def test_ods_animation_keeps_a_fixed_axis_range_and_snaps_to_peaks(page, service
     # Every value stays inside the fixed range.
     lo, hi = frames[0]["ly"]
     assert all(lo <= v <= hi for f in frames for v in f["V"])
+    # x, y and z at every accelerometer (the FRF's responses at this line): a side view moves the points up and down too.
+    views = ods.locator("select[id^=view] option").evaluate_all("os => os.map(o => o.value)")
+    assert {"x", "y", "z", "xz", "xy"} <= set(views)
+    ods.locator("select[id^=view]").select_option("xz")
+    lifted = page.evaluate(f"document.querySelector('{geo}').data.find(t => t.name.startsWith('deflected')).y")
+    assert any(abs(v) > 0 for v in lifted)
     # Ticks are plain numbers or powers of ten, never SI letters.
     ticks = page.locator(".plot[data-kind=ods-line] .ytick text").evaluate_all("ts => ts.map(t => t.textContent)")
     assert ticks and not [t for t in ticks if t.strip() and t.strip()[-1] in "munpkMGµ"], ticks
@@ -319,4 +325,3 @@ def test_mac_matrix_between_two_runs(page, service, helpers, hammer_run):
     assert all(abs(z[i][i] - 1) < 1e-5 for i in range(n))
     assert all(abs(z[i][j] - z[j][i]) < 1e-9 and -1e-12 <= z[i][j] <= 1 + 1e-9 for i in range(n) for j in range(n))
     assert "MAC" in page.evaluate("document.querySelector('.plot[data-kind=mac]').layout.title.text")
-    helpers.shot(page, "compare-mac")

@@ -42,6 +42,7 @@ def get_result(
     view: str | None = Query(None, pattern="^(display)$", description="json only: 'display' for drawing: values to 7 significant digits."),
     rows: str | None = Query(None, max_length=2000, description="json, frf items: the response rows to send, 'reference' or indices '0,3,7' (others come as absent; meta.rows_sent)."),
     max_points: int | None = Query(None, ge=100, le=1_000_000, description="json: thin a longer axis to about this many points (min/max envelope; meta.decimated_from)."),
+    line: int | None = Query(None, ge=0, le=100_000_000, description="json: one line of the axis only (e.g. every FRF row at one frequency, for an ODS in x, y, z)."),
 ) -> Response:
     run = service.get_run(session, user.team_id, run_id)
     if name == service.SUMMARY_ITEM:
@@ -57,12 +58,15 @@ def get_result(
     # The modal damping the study used, for runs archived before the modes item carried it.
     damping = item.meta.get("modal_damping_ratio", (run.spec or {}).get("modal_damping_ratio")) if item.type == "modes" else None
     if format == "json":
-        if view or rows is not None or max_points is not None:
+        if view or rows is not None or max_points is not None or line is not None:
             try:
                 chosen = export.parse_rows(item, rows)
             except ValueError as exc:
                 raise invalid([{"field": "rows", "message": str(exc)}]) from None
-            return JSONResponse(export.display_json(item, max_points=max_points, rows=chosen))
+            try:
+                return JSONResponse(export.display_json(item, max_points=max_points, rows=chosen, line=line))
+            except ValueError as exc:
+                raise invalid([{"field": "line", "message": str(exc)}]) from None
         return JSONResponse(export.item_to_json(item),
                             headers={"Content-Disposition": f'attachment; filename="{base}.json"'})
     if format == "csv":

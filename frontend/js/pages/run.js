@@ -102,7 +102,7 @@ export async function render(view, ctx) {
         if (mine !== generation) return;
         if (entry.type === "frf") spreadRows(item);
         loaded.set(entry.name, { ...item, name: entry.name, type: entry.type, card });
-        await renderItem(card, item, { run, entry, ensureRow: (it, row) => ensureRow(entry, it, row) });
+        await renderItem(card, item, { run, entry, ensureRow: (it, row) => ensureRow(entry, it, row), frfLine: frfLine(sorted, entry) });
         // npy is one array per file: one link per array.
         const cell = downloads.querySelector(`td.formats[data-item="${CSS.escape(entry.name)}"]`);
         if (cell && entry.formats.includes("npy")) cell.replaceChildren(...downloadLinks(run, entry, Object.keys(item.arrays || {})));
@@ -124,6 +124,19 @@ export async function render(view, ctx) {
     if (entry.type === "frf") return { format: "json", view: "display", rows: "reference" };
     if (entry.type === "signals") return { format: "json", view: "display", max_points: 2000 };
     return { format: "json", view: "display" };
+  }
+
+  /** For an ODS item: every FRF row at one frequency line, from the run's "frf" item (x, y, z at each point). */
+  function frfLine(entries, entry) {
+    const frf = entries.find((e) => e.name === "frf" && e.type === "frf");
+    if (entry.type !== "ods" || !frf) return null;
+    const lines = frf.arrays?.find((a) => a.name === "frequency_hz")?.shape?.[0];
+    return async (index, freq) => {
+      const line = await api(`/runs/${run.id}/results/frf`, { query: { format: "json", view: "display", line: index } });
+      // Only where both items share the frequency lines (one simulated test gives both).
+      if (!lines || Math.abs(line.arrays.frequency_hz[0] - freq) > 1e-6 * Math.max(1, freq)) return null;
+      return line;
+    };
   }
 
   async function ensureRow(entry, item, row) {
