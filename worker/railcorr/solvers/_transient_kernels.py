@@ -283,26 +283,50 @@ def step_kernel(
             b_m = b1 * cube
             if rx_res > 0.0 and gain > 0.0:
                 # g(F) = F - FASTSIM(xi0 + gain F - rx (F_prev) / (dt V)) rises
-                # monotonically and |FASTSIM| <= mu N brackets the root.
+                # monotonically and |FASTSIM| <= mu N brackets the root. The
+                # force moves little from one step to the next, so the search
+                # starts from a bracket of 1e-3 mu N about the previous force
+                # and widens it to +-mu N only where that does not hold the root.
                 shift = xi0 - rx_res * fx_prev / (dt * vx)
-                lo_f = -mu * normal
-                hi_f = mu * normal
+                width = 1e-3 * mu * normal
+                lo_f = max(fx_prev - width, -mu * normal)
+                hi_f = min(fx_prev + width, mu * normal)
                 f_lo, _, _ = _tangential(contact_model, xc, travel, dt, a_m, b_m, normal, mu, shift + gain * lo_f, spin, vx, g_mod,
                     c11, c22, c23, px, py, pz, sxs, sys, cx, cy, carea, release, dens,
                     x_ref, dmat, ux, uy, klo, khi, ux_new, uy_new, klo_new, khi_new, dep_lo, dwork, flex_per_a)
                 g_lo = lo_f - f_lo
-                f_hi, _, _ = _tangential(contact_model, xc, travel, dt, a_m, b_m, normal, mu, shift + gain * hi_f, spin, vx, g_mod,
-                    c11, c22, c23, px, py, pz, sxs, sys, cx, cy, carea, release, dens,
-                    x_ref, dmat, ux, uy, klo, khi, ux_new, uy_new, klo_new, khi_new, dep_lo, dwork, flex_per_a)
-                g_hi = hi_f - f_hi
+                if g_lo > 0.0:
+                    hi_f = lo_f
+                    lo_f = -mu * normal
+                    f_lo, _, _ = _tangential(contact_model, xc, travel, dt, a_m, b_m, normal, mu, shift + gain * lo_f, spin, vx, g_mod,
+                        c11, c22, c23, px, py, pz, sxs, sys, cx, cy, carea, release, dens,
+                        x_ref, dmat, ux, uy, klo, khi, ux_new, uy_new, klo_new, khi_new, dep_lo, dwork, flex_per_a)
+                    g_hi = g_lo
+                    g_lo = lo_f - f_lo
+                else:
+                    f_hi, _, _ = _tangential(contact_model, xc, travel, dt, a_m, b_m, normal, mu, shift + gain * hi_f, spin, vx, g_mod,
+                        c11, c22, c23, px, py, pz, sxs, sys, cx, cy, carea, release, dens,
+                        x_ref, dmat, ux, uy, klo, khi, ux_new, uy_new, klo_new, khi_new, dep_lo, dwork, flex_per_a)
+                    g_hi = hi_f - f_hi
+                    if g_hi < 0.0:
+                        lo_f = hi_f
+                        g_lo = g_hi
+                        hi_f = mu * normal
+                        f_hi, _, _ = _tangential(contact_model, xc, travel, dt, a_m, b_m, normal, mu, shift + gain * hi_f, spin, vx, g_mod,
+                            c11, c22, c23, px, py, pz, sxs, sys, cx, cy, carea, release, dens,
+                            x_ref, dmat, ux, uy, klo, khi, ux_new, uy_new, klo_new, khi_new, dep_lo, dwork, flex_per_a)
+                        g_hi = hi_f - f_hi
                 side = 0
                 root = fx_prev
+                f_r = 0.0
+                fy_r = 0.0
+                fric_r = 0.0
                 for _it in range(100):
                     if g_hi - g_lo == 0.0:
                         root = 0.5 * (lo_f + hi_f)
                     else:
                         root = hi_f - g_hi * (hi_f - lo_f) / (g_hi - g_lo)
-                    f_r, _, _ = _tangential(contact_model, xc, travel, dt, a_m, b_m, normal, mu, shift + gain * root, spin, vx, g_mod,
+                    f_r, fy_r, fric_r = _tangential(contact_model, xc, travel, dt, a_m, b_m, normal, mu, shift + gain * root, spin, vx, g_mod,
                     c11, c22, c23, px, py, pz, sxs, sys, cx, cy, carea, release, dens,
                     x_ref, dmat, ux, uy, klo, khi, ux_new, uy_new, klo_new, khi_new, dep_lo, dwork, flex_per_a)
                     g_r = root - f_r
@@ -321,9 +345,15 @@ def step_kernel(
                             g_hi *= 0.5
                         side = -1
                 xi = shift + gain * root
-            fx, fy, fric = _tangential(contact_model, xc, travel, dt, a_m, b_m, normal, mu, xi, spin, vx, g_mod,
-                    c11, c22, c23, px, py, pz, sxs, sys, cx, cy, carea, release, dens,
-                    x_ref, dmat, ux, uy, klo, khi, ux_new, uy_new, klo_new, khi_new, dep_lo, dwork, flex_per_a)
+                # the last evaluation was at the root: its forces and work
+                # arrays are the step's (no repeated call)
+                fx = f_r
+                fy = fy_r
+                fric = fric_r
+            else:
+                fx, fy, fric = _tangential(contact_model, xc, travel, dt, a_m, b_m, normal, mu, xi, spin, vx, g_mod,
+                        c11, c22, c23, px, py, pz, sxs, sys, cx, cy, carea, release, dens,
+                        x_ref, dmat, ux, uy, klo, khi, ux_new, uy_new, klo_new, khi_new, dep_lo, dwork, flex_per_a)
             if contact_model == CONTACT_TRANSIENT:
                 commit_patch(ux, uy, klo, khi, ux_new, uy_new, klo_new, khi_new)
                 _deposit_transient(b_m, x_ref, dmat, klo, khi, dep_lo, dwork, wear_x0, wear_dx, wear_y, work)

@@ -94,7 +94,9 @@ def replay_contact(contact: ContactParameters, res, sin_gamma: float, window_m: 
     the same rail positions with the same steps, so what comes out is the
     force each input alone would give through the contact's own dynamics
     (lag and amplitude fall at omega a / V ~ 1), which a slope of the steady
-    creep curve cannot tell.
+    creep curve cannot tell. Only the steps from 0.1 m before the window on
+    are replayed (the band-pass's edge response dies out within that lead);
+    the force before is held at the first replayed value.
     """
     from ..contact.fastsim_transient import TransientPatch
 
@@ -112,23 +114,28 @@ def replay_contact(contact: ContactParameters, res, sin_gamma: float, window_m: 
         spin = np.full_like(spin, spin[win].mean())
     else:
         raise ValueError(f"vary: 'creepage' or 'normal_force' (got {vary!r})")
+    out = np.zeros(len(x))
+    if len(x) < 2:
+        return out
+    first = max(int(np.searchsorted(rel, window_m[0] - 0.1)), 0)
+    first = min(first, len(x) - 2)
+    xs, xis, ns, sps = x[first:], xi[first:], normal[first:], spin[first:]
     a1, b1 = contact.hertz.a_per_load_m, contact.hertz.b_per_load_m
     c11, c22, c23 = contact.kalker()
-    a_max = a1 * max(float(normal.max()), 1.0) ** (1.0 / 3.0)
-    patch = TransientPatch(contact.grid_ny, contact.material_step_m, float(x[0]) - 0.05, 1.5 * a_max, flex_per_a)
-    out = np.zeros(len(x))
-    dt = float(t[1] - t[0]) if len(t) > 1 else 1.0
-    travel = float(x[1] - x[0]) if len(x) > 1 else 0.0
-    # the patch state at the first step: rolled in with the first inputs
-    # (the run's own start carried its state from there)
-    cube = max(float(normal[0]), 0.0) ** (1.0 / 3.0)
-    n_pre = int(np.ceil(2.5 * a1 * cube / travel)) if travel > 0 else 0
+    a_max = a1 * max(float(ns.max()), 1.0) ** (1.0 / 3.0)
+    patch = TransientPatch(contact.grid_ny, contact.material_step_m, float(xs[0]) - 0.05, 1.5 * a_max, flex_per_a)
+    dt = float(t[1] - t[0])
+    travel = float(xs[1] - xs[0])
     mu, g = contact.friction_coefficient, contact.shear_modulus_pa
+    # the patch state at the first replayed step: rolled in with its inputs
+    cube = max(float(ns[0]), 0.0) ** (1.0 / 3.0)
+    n_pre = int(np.ceil(2.5 * a1 * cube / travel)) if travel > 0 else 0
     if n_pre:
-        pre = float(x[0]) - travel * np.arange(n_pre, 0, -1)
-        patch.roll(pre, travel, dt, normal[0], xi[0], spin[0], a1, b1, mu, g, c11, c22, c23)
-    travels = np.diff(x, prepend=float(x[0]) - travel)
-    out[:] = patch.roll(x, travels, dt, normal, xi, spin, a1, b1, mu, g, c11, c22, c23)
+        pre = float(xs[0]) - travel * np.arange(n_pre, 0, -1)
+        patch.roll(pre, travel, dt, ns[0], xis[0], sps[0], a1, b1, mu, g, c11, c22, c23)
+    travels = np.diff(xs, prepend=float(xs[0]) - travel)
+    out[first:] = patch.roll(xs, travels, dt, ns, xis, sps, a1, b1, mu, g, c11, c22, c23)
+    out[:first] = out[first]
     return out
 
 
