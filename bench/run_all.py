@@ -69,6 +69,7 @@ def summary(benchmarks: dict) -> dict:
             "solver_modal", "cases", "track-type-II-2kHz", "single_shift_eigsh", "max_relative_frequency_difference"),
         "hammer_direct_to_modal_per_line": get("solver_hammer", "frf_path_vs_direct", "ratio_direct_to_modal_per_line"),
         "fastsim_numba_speedup_min": get("vehicle_track", "fastsim_numba_vs_numpy", "speedup_min"),
+        "vehicle_study_over_plain_scipy_baseline": get("vehicle_baseline", "study_over_baseline"),
         "api_list_1000_over_health_sqlite": get(
             "api", "embedded", "latency_ratio_to_health_p50", "list_1000_runs_in_2_pages_of_500"),
         "api_frf_json_over_health_sqlite": get("api", "embedded", "latency_ratio_to_health_p50", "get_frf_json"),

@@ -1,9 +1,11 @@
-"""Why type III does not rank first in beam fidelity: the diagnosis figure and numbers.
+"""What drives the longitudinal-force fluctuation per constraint: the diagnosis figure and numbers.
 
 Run from the repository root: ``.venv/bin/python docs/diagnose_vehicle_track.py``
-(about 30 s on two cores). It runs ``examples/constraint-comparison.json`` as
-a user would and plots the ``diagnosis`` block of each constraint
-(docs/img/vt_diagnosis.png, docs/img/vt_diagnosis.json). Nothing is tuned.
+(about a minute on two cores with the track reductions in the disk cache).
+It runs ``examples/constraint-comparison.json`` as a user would (the
+defaults: paper start, non-steady contact, distributed seat) and plots the
+``diagnosis`` block of each constraint (docs/img/vt_diagnosis.png,
+docs/img/vt_diagnosis.json); docs/vehicle-track.md section 7a. Nothing is tuned.
 """
 
 from __future__ import annotations
@@ -43,15 +45,17 @@ def main() -> None:
     ax[0].set_ylabel("band-passed creepage RMS, 1e-6")
     ax[0].set_title("creepage fluctuation by part (20-80 mm)")
     ax[0].legend(fontsize=8)
-    src = (("from_creepage_rms_n", "dFx/dxi * xi"), ("from_normal_force_rms_n", "dFx/dN * N"),
+    src = (("from_creepage_rms_n", "from creepage"), ("from_normal_force_rms_n", "from normal force"),
            ("linear_sum_rms_n", "sum (linear)"), ("actual_rms_n", "actual Fx"))
     for k, (key, label) in enumerate(src):
         ax[1].bar(x + (k - 1.5) * w, [out[n]["longitudinal_force_fluctuation_by_source"][key] for n in names], w, label=label)
     ax[1].set_xticks(x, names)
     ax[1].set_ylabel("band-passed longitudinal force RMS, N")
-    ax[1].set_title("longitudinal force fluctuation by source")
+    ax[1].set_title("longitudinal force fluctuation by source\n(non-steady contact: replayed per input)", fontsize=9)
     ax[1].legend(fontsize=8)
-    fig.suptitle("paper-track, 140 km/h, traction 0.15, mu 0.4, 1.2 m (one passage)")
+    m = res.summary["method"]
+    fig.suptitle(f"paper-track, 140 km/h, traction 0.15, mu 0.4, {study.run_length_m} m from {m['settle_m']} m; "
+                 f"start {m['start']}, {m['tangential_contact']}, seat {m['seat']}", fontsize=9)
     fig.tight_layout()
     fig.savefig(IMG / "vt_diagnosis.png", dpi=110)
     plt.close(fig)

@@ -9,10 +9,15 @@ and post-processes forces and wear (:mod:`railcorr.post.corrugation`,
 ``constraint_comparison``) does this once per longitudinal constraint and
 ranks them by the fluctuation of the longitudinal force.
 
-Analysis window: the first ``SETTLE_M`` after O (the wheel's start-up) and
+Analysis window: the first ``settle_m`` after O (the start-up; default
+0.6 m, see :attr:`railcorr.schema.RollingStudyBase.settle_distance_m`) and
 the last ``END_MARGIN_M`` (rail points there have not crossed the whole
 patch yet) are left out of fluctuations, spectra and the result items; the
 band-pass filters run over the record from O before the window is cut.
+
+The track's modal reduction is read from the disk cache
+(:mod:`railcorr.cache`) when the same track was reduced before
+(:func:`reduced_track`); :func:`simulate_track` returns a :class:`TrackRun`.
 """
 
 from __future__ import annotations
@@ -40,8 +45,6 @@ from ..solvers.transient import (
 )
 from . import Progress, ShouldStop, check_stop, scaled
 
-#: Distance after O left out of the analysis (wheel start-up), m.
-SETTLE_M = 0.1
 #: Distance before the end of the run left out (patch not yet fully crossed), m.
 END_MARGIN_M = 0.02
 #: Sampling step of the analysed signals and of the wear grid along x, m.
