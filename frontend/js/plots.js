@@ -301,6 +301,9 @@ function renderFrf(card, item, ctx = {}) {
       const c = isRows(item.arrays.coherence) ? item.arrays.coherence[index] : item.arrays.coherence;
       top.push({ x, y: c.filter((_, i) => keep[i]), type: "scatter", mode: "lines", name: `coherence γ², ${label}`, yaxis: "y2", line: { color: color(2), width: 1 } });
       layout.yaxis2 = { title: { text: "γ² (-)" }, domain: [0, 0.2], range: [0, 1.05], anchor: "x" };
+      // The frequency axis (ticks and title) under the coherence, at the bottom of both.
+      layout.xaxis = { ...fAxis, anchor: "y2" };
+      layout.yaxis.domain = [0.28, 1];
       mag.dataset.coherence = "below";
     }
     draw(mag, top, layout);

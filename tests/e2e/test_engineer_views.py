@@ -257,7 +257,7 @@ def test_archive_owner_sort_range_filter_in_url_and_server_errors(page, service,
     page.wait_for_selector(".search-error:not([hidden])")
     assert "needs a number" in page.inner_text(".search-error")
     assert page.locator("table.archive tr[data-run-id]").count() == 0
-    helpers.shot(page, "archive")
+    helpers.shot(page, "archive-search-error", full_page=False)
 
 
 def test_forms_keep_values_names_and_edit_as_new(page, service, helpers, hammer_run):
