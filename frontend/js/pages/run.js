@@ -52,6 +52,7 @@ export async function render(view, ctx) {
     const rows = [
       ["State", run.status + (run.cached ? " (served from the archive)" : "")],
       ["Inputs", keyParams(run)],
+      ["Submitted by", run.owner || "(not recorded)"],
       ["Phase", run.phase || ""],
       ["Created", fmtTime(run.created_at)],
       ["Started", fmtTime(run.started_at)],
