@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from railcorr.models.solid_chain import section_mesh
-from railcorr.models.solid_track import ROW_Y_M, build_piece
+from railcorr.models.solid_track import ROW_Y_M, SLAB_M, build_piece
 from railcorr.schema import TrackModel
 from railcorr.solvers import cms
 from railcorr.solvers.modal import solve_modes
@@ -66,8 +66,8 @@ def full_interface(full_interface_high):
 
 def test_reduced_chain_matches_unreduced_to_the_band(pieces, unreduced_hz):
     # The preset's pipeline: characteristic constraint modes chosen on the
-    # interior piece, reused by the end pieces.
-    mid = cms.craig_bampton(pieces[1], CUTOFF_HZ, interface=cms.characteristic_modes(40))
+    # interior piece (SLAB_M: whole piece), reused by the end pieces.
+    mid = cms.craig_bampton(pieces[1], CUTOFF_HZ, interface=cms.characteristic_modes(40), slab_m=SLAB_M)
     psi = mid["psi_right"]
     ends = [
         cms.craig_bampton(pieces[0], CUTOFF_HZ, interface=(None, psi)),

@@ -239,10 +239,13 @@ class RigModel(StrictModel):
         description="Rail model: 'beam' (Timoshenko beam, fast) or 'solid' (hex8 solid reduced by component mode synthesis, docs/solid.md).",
     )
     solid_section_edge_m: float = Field(
-        0.002, ge=0.0005, le=0.006, description="Solid fidelity: quad edge of the rig rail section mesh, m."
+        0.004,
+        ge=0.0005,
+        le=0.006,
+        description="Solid fidelity: quad edge of the rig rail section mesh, m (the profile's short fillet chords refine it further).",
     )
     solid_station_spacing_m: float = Field(
-        0.005, ge=0.001, le=0.02, description="Solid fidelity: largest spacing of the mesh stations along the rail, m."
+        0.01, ge=0.001, le=0.02, description="Solid fidelity: largest spacing of the mesh stations along the rail, m."
     )
     solid_half_section: bool = Field(
         False,

@@ -296,9 +296,16 @@ def finish_component(piece: Piece, rail_K, rail_M, left_nodes, right_nodes, extr
         return V[:, [0, 2, 4]] if piece.half else V
 
     piece_extra_points = getattr(piece, "extra_points", {})
+    # x of every free dof (NaN for extra dofs without a position, e.g. a sleeper).
+    dof_x = np.full(piece.n, np.nan)
+    dof_x[: piece.n_rail] = np.repeat(piece.mesh.nodes_xyz_m[:, 0], 3)
+    for dof, (xe, _, _, _) in piece_extra_points.items():
+        dof_x[dof] = xe
+    for dof, xe in getattr(piece, "extra_x", {}).items():
+        dof_x[dof] = xe
     comp = cms.Component(
         K=K, M=M, C=C, left=boundary(left_nodes), right=boundary(right_nodes), outputs=R, family_mass=fam,
-        left_rigid=rigid(left_nodes), right_rigid=rigid(right_nodes),
+        left_rigid=rigid(left_nodes), right_rigid=rigid(right_nodes), dof_x_m=dof_x[free],
     )
     return comp, xs
 

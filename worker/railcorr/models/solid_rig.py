@@ -48,6 +48,9 @@ from .solid_chain import Piece, SolidChainModel, finish_component, section_mesh,
 #: Half-length of the rig's fastening pattern along x, m: 1/5 of the track's
 #: 0.07 m column spacing (assumption, see the module docstring).
 RIG_COLUMN_SPACING_M = 0.014
+#: The cut basis is chosen on the slab within this distance of a cut, m:
+#: twice the rig rail's height (cms.craig_bampton, slab_m; docs/solid.md).
+SLAB_M = 0.064
 #: Rows across the rig foot (1/5 of the track's rows), m.
 RIG_ROW_Y_M = np.array([-0.0525, -0.0175, 0.0175, 0.0525]) / 5.0
 
@@ -106,6 +109,7 @@ def build_bay(spec: RigModel, section, x0_m: float, x1_m: float, supports_m, val
         int(bindex[6 * k + loc]): (float(xb[k]), 0.0, -half_depth, loc)
         for k in (0, len(xb) - 1) for loc in range(6) if bindex[6 * k + loc] >= 0
     }
+    piece.extra_x = {int(bindex[6 * k + loc]): float(xb[k]) for k in range(len(xb)) for loc in range(6) if bindex[6 * k + loc] >= 0}
     for which, mat in (("K", Kb), ("M", Mb), ("C", Cb)):
         coo = sp.coo_matrix(mat)
         piece.add(which, bdofs[coo.row], bdofs[coo.col], coo.data)
@@ -191,7 +195,7 @@ def build_solid_rig(spec: RigModel, progress: Callable[[float, str], None] | Non
 
         def compute(x0=x0, x1=x1, inside=inside, j=j, interface=interface):
             comp, xs = build_bay(spec, get_section(), x0, x1, inside, values, j > 0, j < nbay - 1, j == nbay - 1)
-            out = cms.craig_bampton(comp, spec.solid_fixed_interface_hz, interface=interface)
+            out = cms.craig_bampton(comp, spec.solid_fixed_interface_hz, interface=interface, slab_m=SLAB_M)
             out["stations_from_start_m"] = xs - x0
             return out
 

@@ -58,6 +58,11 @@ from ..fe.solid_mesh import extrude
 COLUMN_SPACING_M = 0.07
 ROW_Y_M = np.array([-0.0525, -0.0175, 0.0175, 0.0525])
 BALLAST_LEVER_M = 0.1
+#: The cut basis is chosen on the Guyan blocks of the whole span (None); a
+#: slab of one rail height (0.16 m) gave 0.10 % instead of 0.06 % at the top
+#: of a 4 kHz band on the test piece (tests/solver/test_cms.py), and the span
+#: is only two rail heights either side of its seat, so it saves little.
+SLAB_M = None
 SLEEPER_WIDTH_M = 0.25
 SLEEPER_DEPTH_M = 0.2
 
@@ -162,7 +167,7 @@ def build_solid_track(spec: TrackModel, progress: Callable[[float, str], None] |
 
         def compute():
             comp, xs = build_piece(spec, get_section(), x0, x1, seat, left, right)
-            out = cms.craig_bampton(comp, spec.solid_fixed_interface_hz, interface=interface(left, right))
+            out = cms.craig_bampton(comp, spec.solid_fixed_interface_hz, interface=interface(left, right), slab_m=SLAB_M)
             out["stations_from_start_m"] = xs - x0
             return out
 

@@ -68,6 +68,7 @@ class Component:
     family_mass: dict = field(default_factory=dict)
     left_rigid: np.ndarray | None = None
     right_rigid: np.ndarray | None = None
+    dof_x_m: np.ndarray | None = None
 
     @property
     def n(self) -> int:
@@ -83,6 +84,7 @@ def craig_bampton(
     cutoff_hz: float,
     interface: Callable | tuple | None = None,
     progress: Callable[[float, str], None] | None = None,
+    slab_m: float | None = None,
 ) -> dict:
     """Craig-Bampton reduction of ``comp`` with fixed-interface modes up to ``cutoff_hz``.
 
@@ -92,7 +94,12 @@ def craig_bampton(
     uses them; a callable ``f(K_ll, M_ll, K_rr, M_rr) -> (psi_left,
     psi_right)`` gets the Craig-Bampton (Guyan) boundary blocks of each side
     (None where the side is empty) and returns the bases (see
-    :func:`characteristic_modes`).
+    :func:`characteristic_modes`). With ``slab_m`` (m) and the component's
+    ``dof_x_m``, those blocks are the Guyan blocks of the slab of interior
+    dofs within ``slab_m`` of the cut, clamped beyond: the cut's static
+    shapes decay within a few section heights (Saint-Venant), so the choice
+    is nearly the same, and only the chosen cut motions need constraint
+    modes (c solves instead of one per cut dof).
 
     Returns a dict of arrays in coordinates ``[q_m, p_left, p_right]``:
     ``K``, ``M``, ``C`` (r, r), ``outputs`` (p, r), ``family_<name>`` (r, r),
@@ -114,20 +121,37 @@ def craig_bampton(
     if progress:
         progress(0.0, "span reduction: constraint modes")
     lu = spla.splu(Kii)
-    phic = -lu.solve(K[i][:, b].toarray()) if b.size else np.zeros((i.size, 0))
+    use_slab = callable(interface) and slab_m is not None and comp.dof_x_m is not None
+    phic = None
+    if not use_slab:
+        phic = -lu.solve(K[i][:, b].toarray()) if b.size else np.zeros((i.size, 0))
 
     if callable(interface):
-        # Guyan boundary blocks of each side (only the diagonal blocks are needed).
+        # Guyan boundary blocks of each side (only the diagonal blocks are
+        # needed): of the whole component, or of the slab of interior dofs
+        # within slab_m of that cut, clamped beyond (a cheaper basis choice).
         blocks = []
         for sl in (slice(0, nl), slice(nl, nl + nr)):
             if sl.stop == sl.start:
                 blocks += [None, None]
                 continue
             bs = b[sl]
-            pc = phic[:, sl]
-            kg = K[bs][:, bs].toarray() + K[bs][:, i] @ pc
-            mg = M[bs][:, bs].toarray() + M[bs][:, i] @ pc
-            mg = mg + mg.T - M[bs][:, bs].toarray() + pc.T @ (Mii @ pc)
+            if use_slab:
+                xcut = float(np.nanmean(comp.dof_x_m[bs]))
+                with np.errstate(invalid="ignore"):
+                    near = np.abs(comp.dof_x_m[i] - xcut) <= slab_m
+                si = i[near]
+                Kss = K[si][:, si].tocsc()
+                pc = -spla.splu(Kss).solve(K[si][:, bs].toarray())
+                Msi = M[si][:, si]
+                kb, mb = K[bs][:, si], M[bs][:, si]
+            else:
+                pc = phic[:, sl]
+                Msi = Mii
+                kb, mb = K[bs][:, i], M[bs][:, i]
+            kg = K[bs][:, bs].toarray() + kb @ pc
+            mg = M[bs][:, bs].toarray() + mb @ pc
+            mg = mg + mg.T - M[bs][:, bs].toarray() + pc.T @ (Msi @ pc)
             blocks += [_sym(kg), _sym(mg)]
         psi_l, psi_r = interface(*blocks, rigid_ll=comp.left_rigid, rigid_rr=comp.right_rigid)
     elif interface is None:
@@ -137,7 +161,11 @@ def craig_bampton(
     psi_l = np.eye(nl) if psi_l is None else np.asarray(psi_l)
     psi_r = np.eye(nr) if psi_r is None else np.asarray(psi_r)
     B = sla.block_diag(psi_l, psi_r)  # (nb, c)
-    phic = phic @ B if b.size else phic
+    if phic is None:
+        # Constraint modes of the chosen cut motions only (c solves, not nb).
+        phic = -lu.solve(K[i][:, b] @ B) if b.size else np.zeros((i.size, 0))
+    else:
+        phic = phic @ B if b.size else phic
     if progress:
         progress(0.4, "span reduction: fixed-interface modes")
     vals, vecs = _fixed_interface_modes(Kii, Mii, lu, cutoff_hz)
