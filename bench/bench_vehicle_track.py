@@ -25,7 +25,9 @@ Usage: ``python bench/bench_vehicle_track.py`` (or ``./dev bench vehicle_track``
 
 from __future__ import annotations
 
+import os
 import sys
+import tempfile
 
 from _common import Report, ratio, run_child, run_study_example
 
@@ -134,6 +136,9 @@ def main() -> int:
     report.data["algorithmic_baseline"] = (
         "numba FASTSIM kernel vs a plain-NumPy FASTSIM (same discretisation, vectorised across strips) "
         "on the transient solver's grid; speedup = NumPy time per call / numba time per call")
+    # the modal-reduction cache of this run: a temporary folder, empty, so the
+    # examples are timed cold (modal analysis included), as a first run is
+    os.environ["RAILCORR_CACHE_DIR"] = tempfile.mkdtemp(prefix="railcorr-bench-cache-")
     run_child(WARM + "\nprint('{}')")  # untimed: compile or load the numba kernels
     failed = False
     examples = {}
