@@ -241,3 +241,23 @@ def test_time_step_convergence_with_the_transient_contact(beam_track, contact):
         if dt == 2e-6:
             assert np.abs(np.diff(r["longitudinal_force_n"][x > 0.15])).max() < 20.0
     assert rms[0] == pytest.approx(rms[1], rel=5e-3)
+
+
+def test_torque_ramp(beam_track, contact):
+    # torque_ramp_s: the driving torque rises linearly from 0 at t = 0. The
+    # torque work booked by the kernel is then sum T(t) omega dt with T(t) =
+    # T t / ramp (checked against the recorded spin to 1e-9: the same sum),
+    # and the creep force lags the step's.
+    _, red = beam_track
+    vehicle = vehicle_parameters(Vehicle(), 0.15)
+    ramp = 1e-3
+    dt = 2e-6
+    r = simulate(red, vehicle, contact, SPEED, 1.8, 0.06, dt, start="paper", tangential_contact="fastsim-transient",
+                 torque_ramp_s=ramp)
+    step = simulate(red, vehicle, contact, SPEED, 1.8, 0.06, dt, start="paper", tangential_contact="fastsim-transient")
+    t = r["time_s"]
+    torque = vehicle.driving_torque_n_m * np.minimum(t / ramp, 1.0)
+    expected = np.cumsum(torque * r["wheel_angular_speed_rad_per_s"] * dt)
+    assert r["torque_work_j"][-1] == pytest.approx(expected[-1], rel=1e-9)
+    early = t < 0.5e-3
+    assert r["longitudinal_force_n"][early].mean() < 0.5 * step["longitudinal_force_n"][early].mean()
