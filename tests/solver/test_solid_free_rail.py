@@ -93,3 +93,18 @@ def test_solid_matches_beam_below_1500_hz(solid, beam):
         assert ref.size >= 1
         # Issue 9: within 0.5 % below 1.5 kHz (longitudinal and vertical).
         assert np.allclose(got, ref, rtol=5e-3), (solid_col, got, ref)
+
+
+def test_chain_modes_lie_on_the_safe_dispersion_curves(solid):
+    # The paper's Fig. 11 method: a free rail's longitudinal modes are
+    # standing waves at k = n pi / L, so they must fall on the SAFE curve of
+    # the same section mesh; the chain's stations (20 mm) add the hex8's
+    # axial discretisation error, (k h)^2 / 24 < 3e-4 here. Tolerance 0.3 %.
+    from railcorr.post.safe import safe_dispersion
+
+    freq, fractions, _ = solid
+    lon = freq[fractions[:, 0] > 0.9][:3]
+    k = np.arange(1, 4) * np.pi / LENGTH_M
+    disp = safe_dispersion(section_mesh("54E1", True, EDGE_M, ROW_Y_M), k, E_PA, NU, RHO, branches=6, half=True)
+    curve = np.array([b[0] for b in disp.branch(0)])
+    assert np.allclose(lon, curve, rtol=3e-3), (lon, curve)
