@@ -170,6 +170,8 @@ def studies(out_path: Path = Path(__file__).parent / "solid_studies.json"):
         "type-I": "type-I",
         "type-II": "type-II",
         "100 MN/m": {"stiffness_n_per_m": 1.0e8, "damping_ns_per_m": 0.0},
+        "degraded": "degraded",
+        "type-III": "type-III",
     }
     for label, lon in track_cases.items():
         for fid in ("beam", "solid"):
@@ -202,8 +204,149 @@ def studies(out_path: Path = Path(__file__).parent / "solid_studies.json"):
             print(key, rows[key]["wall_s"], rows[key]["peaks"][:10], flush=True)
 
 
+def head_receptance_ripple(edge_m: float = 0.01, dx_m: float = 0.01, spans: int = 4):
+    """Sleeper-harmonic content of the static vertical head receptance, beam vs solid (unreduced).
+
+    A short type-II track (``spans`` sleeper spans, both fidelities built the
+    presets' way); a unit vertical load on the railhead crown at every station of
+    the middle span; receptance u_z / F at the load point (m/N). Content =
+    (max - min) / mean over the span. The solid is solved unreduced (all
+    pieces joined, cms.assemble_full), so no reduction error enters.
+    """
+    import scipy.sparse as sp
+
+    from railcorr.models import build_model
+    from railcorr.models.solid_chain import crown_output_rows, head_crown_nodes, section_mesh  # noqa: F401
+    from railcorr.models.solid_track import ROW_Y_M, build_piece
+    from railcorr.schema import TrackModel
+    from railcorr.solvers import cms
+    from railcorr.track_layout import layout
+
+    spec = TrackModel(span_count=spans, longitudinal="type-II", solid_section_edge_m=edge_m, solid_station_spacing_m=dx_m)
+    lay = layout(spec)
+    sl = lay["sleepers_m"]
+    bounds = np.concatenate([[0.0], 0.5 * (sl[:-1] + sl[1:]), [lay["length_m"]]])
+    section = section_mesh("54E1", True, edge_m, ROW_Y_M)
+    comps, xs = [], []
+    for j in range(sl.size):
+        c, x = build_piece(spec, section, bounds[j], bounds[j + 1], sl[j], j > 0, j < sl.size - 1)
+        comps.append(c)
+        xs.append(x)
+    K, _, _, index = cms.assemble_full(comps)
+    mid = sl.size // 2 - 1  # the span from sleeper mid to mid + 1: piece mid's right half + piece mid+1's left half
+    rows, xload = [], []
+    for j in (mid, mid + 1):
+        R = comps[j].outputs.tocsr()
+        for k, x in enumerate(xs[j]):
+            if sl[mid] - 1e-9 <= x <= sl[mid + 1] + 1e-9 and (j == mid or x > 0.5 * (sl[mid] + sl[mid + 1]) + 1e-9):
+                if j == mid and x > 0.5 * (sl[mid] + sl[mid + 1]) + 1e-9:
+                    continue
+                r = R[3 * k + 2]
+                g = np.zeros(K.shape[0])
+                g[index[j][r.indices]] = r.data
+                rows.append(g)
+                xload.append(x)
+    B = np.array(rows).T
+    t = time.perf_counter()
+    U = spla.splu(sp.csc_matrix(K)).solve(B)
+    solid = np.einsum("ij,ij->j", B, U)
+    t_solid = time.perf_counter() - t
+    beam_model = build_model(spec.model_copy(update={"fidelity": "beam"}))
+    xb = np.array(xload)
+    Bb = beam_model.displacement_operator(xb, "z", "head_top").toarray().T
+    Ub = spla.splu(sp.csc_matrix(beam_model.K)).solve(Bb)
+    beam = np.einsum("ij,ij->j", Bb, Ub)
+
+    def content(r):
+        return float((r.max() - r.min()) / r.mean())
+
+    def harmonics(r, count=4):
+        # Fourier coefficients over the span (one sleeper period; the last
+        # sample repeats the first), relative to the mean.
+        c = np.fft.rfft(r[:-1]) / (r.size - 1)
+        return [round(float(2 * abs(v) / abs(c[0])), 6) for v in c[1 : count + 1]]
+
+    out = dict(edge_m=edge_m, dx_m=dx_m, spans=spans, solid_dofs=int(K.shape[0]), solid_solve_s=round(t_solid, 1),
+               solid_mean_m_per_n=float(solid.mean()), beam_mean_m_per_n=float(beam.mean()),
+               solid_content=content(solid), beam_content=content(beam),
+               ratio_beam_over_solid=content(beam) / content(solid),
+               solid_harmonics=harmonics(solid), beam_harmonics=harmonics(beam),
+               harmonic_ratio_beam_over_solid=[round(b / s_, 2) for b, s_ in zip(harmonics(beam), harmonics(solid))])
+    print(out, flush=True)
+    fig, ax = plt.subplots(figsize=(6, 3.2))
+    ax.plot(xb - sl[mid], beam * 1e9, label="beam")
+    ax.plot(xb - sl[mid], solid * 1e9, label="solid (hex8, unreduced)")
+    ax.set_xlabel("load position from the sleeper (m)")
+    ax.set_ylabel("static head receptance (nm/N)")
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(IMG / "solid_head_receptance.png", dpi=120)
+    return out
+
+
+def safe_figure(edge_m: float = 0.01, length_m: float = 2.4, pieces: int = 4):
+    """SAFE dispersion curves of the free 54E1 rail and the CMS chain's free-rail modes (docs/solid.md).
+
+    Chain modes placed as the paper's Fig. 11 does: the n-th longitudinal
+    mode at k = n pi / L; the n-th vertical bending mode at the free-free
+    beam root beta_n L = (n + 1/2) pi (approximately, 4.730, 7.853, ...).
+    """
+    from railcorr.models.solid_chain import free_rail_component, section_mesh, stations
+    from railcorr.models.solid_track import ROW_Y_M
+    from railcorr.post.safe import safe_dispersion
+    from railcorr.solvers import cms
+
+    full = section_mesh("54E1", False, edge_m, ROW_Y_M)
+    k = np.linspace(0.25, 40.0, 80)
+    t = time.perf_counter()
+    disp = safe_dispersion(full, k, branches=10)
+    t_safe = time.perf_counter() - t
+    half = section_mesh("54E1", True, edge_m, ROW_Y_M)
+    L = length_m / pieces
+    comps = [free_rail_component(half, stations(j * L, (j + 1) * L, [], edge_m), 210e9, 0.3, 7850.0, True, j > 0, j < pieces - 1)[0]
+             for j in range(pieces)]
+    inner = cms.craig_bampton(comps[1], 15000.0, interface=cms.characteristic_modes(40))
+    psi = inner["psi_right"]
+    red = [cms.craig_bampton(comps[0], 15000.0, interface=(None, psi))] + [inner] * (pieces - 2) + [
+        cms.craig_bampton(comps[-1], 15000.0, interface=(psi, None))]
+    freq, _, fr, _ = cms.chain_modes(cms.assemble_chain(red), 5000.0)
+    lon = freq[fr[:, 0] > 0.8]
+    ver = freq[fr[:, 1] > 0.8]
+    k_lon = np.arange(1, lon.size + 1) * np.pi / length_m
+    roots = np.array([4.7300, 7.8532, 10.9956, 14.1372] + [(n + 0.5) * np.pi for n in range(5, 40)])[: ver.size]
+    k_ver = roots / length_m
+    disp_lon = np.interp(k_lon, k, [b[0] if b.size else np.nan for b in disp.branch(0)])
+    fig, ax = plt.subplots(figsize=(6.5, 4.2))
+    colours = np.array(["C0", "C2", "C1"])  # x, y, z dominant
+    for b in range(disp.frequency_hz.shape[1]):
+        dom = np.argmax(disp.energy_xyz[:, b, :], axis=1)
+        ax.scatter(k, disp.frequency_hz[:, b], s=4, c=colours[dom])
+    ax.plot(k_lon, lon, "ko", mfc="none", label="chain, longitudinal, k = n pi / L")
+    ax.plot(k_ver, ver, "ks", mfc="none", label="chain, vertical, k = beta_n")
+    ax.set_ylim(0, 5000)
+    ax.set_xlabel("wavenumber k (rad/m)")
+    ax.set_ylabel("frequency (Hz)")
+    ax.set_title("SAFE, full 54E1 section: blue x, green y, orange z dominant", fontsize=9)
+    ax.legend(fontsize=8, loc="lower right")
+    fig.tight_layout()
+    fig.savefig(IMG / "solid_safe.png", dpi=120)
+    out = dict(safe_s=round(t_safe, 1), longitudinal_chain_hz=np.round(lon, 1).tolist(),
+               longitudinal_safe_hz=np.round(disp_lon, 1).tolist(), vertical_chain_hz=np.round(ver, 1).tolist())
+    print(out, flush=True)
+    return out
+
+
 if __name__ == "__main__":
     import sys
+
+    if "--safe" in sys.argv:
+        safe_figure()
+        raise SystemExit(0)
+
+    if "--ripple" in sys.argv:
+        for edge, dx in ((0.02, 0.02), (0.01, 0.01)):
+            head_receptance_ripple(edge, dx)
+        raise SystemExit(0)
 
     if "--rig" in sys.argv:
         rig_comparison()

@@ -207,7 +207,6 @@ def build_solid_track(spec: TrackModel, progress: Callable[[float, str], None] |
             span_full_dof_count=int(span["sizes"][3]),
             span_fixed_interface_modes=m_span,
             fixed_interface_hz=spec.solid_fixed_interface_hz,
-            cut_boundary_dof_count=int(span["sizes"][1]),
             interface_modes=int(psi.shape[1]),
             reduced_dof_count=int(chain.K.shape[0]),
             full_dof_equivalent=int(sum(int(b["sizes"][3]) for b in [ends.get(j, span) for j in range(sleepers.size)])),
