@@ -17,8 +17,22 @@ Parameters and their sources: docs/parameters.md; checks: docs/validation.md.
 
 from __future__ import annotations
 
-from ..fe.model import FAMILY_NAMES, FEModel
+from typing import TYPE_CHECKING
+
 from ..schema import RigModel, TrackModel
+
+if TYPE_CHECKING:
+    from ..fe.model import FEModel
+
+
+def __getattr__(name: str):
+    # The FE core is imported on first use only: the web backend imports
+    # railcorr.models.presets (schema only) and must not load the FE code.
+    if name in ("FEModel", "FAMILY_NAMES"):
+        from ..fe import model as fe_model
+
+        return getattr(fe_model, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def build_model(spec: TrackModel | RigModel, progress=None) -> FEModel:
