@@ -187,7 +187,10 @@ class TrackModel(StrictModel):
         40, ge=4, le=400, description="Solid fidelity: characteristic constraint modes kept at each span cut, -."
     )
     solid_fixed_interface_hz: float = Field(
-        12000.0, ge=1000.0, le=60000.0, description="Solid fidelity: cut-off of the fixed-interface span modes, Hz (at least twice the band)."
+        16000.0,
+        ge=1000.0,
+        le=60000.0,
+        description="Solid fidelity: cut-off of the fixed-interface span modes, Hz (4 x the band keeps the band within 0.1 %, docs/solid.md).",
     )
 
 
