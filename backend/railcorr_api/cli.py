@@ -91,6 +91,15 @@ def stop_worker(proc: subprocess.Popen, grace_s: float = 10.0) -> None:
         pass
 
 
+def _exited_unreaped(pid: int) -> bool:
+    """True when child ``pid`` has exited; it is left a zombie (not reaped) so its pid stays ours."""
+    try:
+        info = os.waitid(os.P_PID, pid, os.WEXITED | os.WNOHANG | os.WNOWAIT)
+    except ChildProcessError:
+        return True
+    return info is not None
+
+
 class WorkerSupervisor:
     """Keeps one worker process alive beside the embedded server.
 
@@ -116,15 +125,18 @@ class WorkerSupervisor:
         started = time.monotonic()
         while not self._halt.wait(0.5):
             proc = self.proc
-            if proc is None or proc.poll() is None:
+            if proc is None or not _exited_unreaped(proc.pid):
                 if time.monotonic() - started > 60:
                     backoff = 0.5
                 continue
-            print(f"worker pid {proc.pid} exited with {proc.returncode}; restarting in {backoff:g} s", flush=True)
-            try:  # its pool children too (they are in its process group)
+            # Dead but not yet reaped: its pid (= its process group) cannot have
+            # been reused, so the group (its pool children) may be signalled.
+            try:
                 os.killpg(proc.pid, signal.SIGKILL)
             except (ProcessLookupError, PermissionError):
                 pass
+            proc.wait()
+            print(f"worker pid {proc.pid} exited with {proc.returncode}; restarting in {backoff:g} s", flush=True)
             if self._halt.wait(backoff):
                 return
             backoff = min(backoff * 2, self.max_backoff_s)

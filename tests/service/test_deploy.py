@@ -121,6 +121,7 @@ def test_embedded_serve_runs_a_study_and_its_worker_dies_with_it(tmp_path):
         proc.kill()
         proc.wait(10)
         wait_for(lambda: not _alive(pid), 20, "the worker to exit after the server")
+        pid = None  # gone: its number may be reused by another process, never signal it
         log = proc.stdout.read()
         assert "/api/runs/" in log and token not in log, log[-2000:]
     finally:
@@ -128,7 +129,8 @@ def test_embedded_serve_runs_a_study_and_its_worker_dies_with_it(tmp_path):
             proc.kill()
         proc.wait(10)
         try:
-            os.killpg(pid, signal.SIGKILL)  # only if the test failed before the worker exited
+            if pid is not None and _alive(pid):
+                os.killpg(pid, signal.SIGKILL)  # only if the test failed before the worker exited
         except (ProcessLookupError, UnboundLocalError, PermissionError):
             pass
 

@@ -196,11 +196,9 @@ def test_serve_restarts_a_killed_embedded_worker(tmp_path):
         except subprocess.TimeoutExpired:
             os.killpg(proc.pid, signal.SIGKILL)
             proc.wait(5)
-        for pid in pids:
-            try:
-                os.killpg(pid, signal.SIGKILL)
-            except (ProcessLookupError, PermissionError):
-                pass
+        # serve stops its worker on SIGTERM (and a worker whose server died
+        # kills itself within a second): no pid is signalled here, since a
+        # dead worker's pid may already belong to another process.
 
 
 def _get_json(url: str) -> dict:
