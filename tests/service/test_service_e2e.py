@@ -80,11 +80,15 @@ def test_submit_progress_results_and_exports(service):
             shapes = np.asarray(as_json["arrays"]["shapes"])
             np.testing.assert_array_equal(z["shapes"], shapes)
 
-        # CSV: repr() of each float64 round-trips exactly.
+        # CSV (one row per mode, headers "name [unit]", railcorr.export_files):
+        # repr() of each float64 round-trips exactly.
+        import csv as csv_module
+
+        from railcorr.export_files import header as csv_header
+
         csv_text = c.get(f"/api/runs/{run['id']}/results/{name}", params={"format": "csv"}).text
-        header = csv_text.splitlines()[0].split(",")
-        table = np.loadtxt(io.StringIO(csv_text), delimiter=",", skiprows=1, ndmin=2)
-        np.testing.assert_array_equal(table[:, header.index("frequency_hz")], freq)
+        rows = list(csv_module.DictReader(io.StringIO(csv_text)))
+        np.testing.assert_array_equal([float(r[csv_header("frequency_hz")]) for r in rows], freq)
 
         # UFF 55 read back by pyuff: frequencies and shapes equal to the stored
         # arrays within the 6 significant digits of the UFF 55 E13.5 fields.
@@ -132,7 +136,9 @@ def test_hammer_frf_exports_as_uff58(service):
         path.write_bytes(uff.content)
         sets = pyuff.UFF(str(path)).read_sets()
     sets = sets if isinstance(sets, list) else [sets]
-    assert len(sets) == rec.shape[0] and all(s["type"] == 58 for s in sets)
+    assert all(s["type"] == 58 for s in sets)
+    sets = [s for s in sets if s["func_type"] == 4]  # the FRFs (coherence, function type 6, comes too)
+    assert len(sets) == rec.shape[0]
     for row, s in zip(item["meta"]["rows"], sets):
         assert s["rsp_node"] == row["position"] and s["rsp_dir"] == {"x": 1, "y": 2, "z": 3}[row["direction"]]
     # UFF 58 written in double precision (ord_data_type 6): equal to ~1e-10 relative.
@@ -151,6 +157,8 @@ def test_vehicle_track_signals_and_spectrum_as_csv(service):
         for item in listing:
             by_type.setdefault(item["type"], []).append(item)
         assert {"signals", "spectrum", "table"} <= set(by_type), listing
+        from railcorr.export_files import header as csv_header
+
         for item in by_type["signals"] + by_type["spectrum"]:
             as_json = c.get(f"/api/runs/{run['id']}/results/{item['name']}").json()
             axis = as_json["meta"]["axis"]
@@ -161,7 +169,7 @@ def test_vehicle_track_signals_and_spectrum_as_csv(service):
             for name, values in as_json["arrays"].items():
                 values = np.asarray(values, dtype=float)
                 if values.ndim == 1 and values.size == len(as_json["arrays"][axis]):
-                    np.testing.assert_array_equal(table[:, header.index(name)], values)
+                    np.testing.assert_array_equal(table[:, header.index(csv_header(name))], values)
 
 
 def test_cache_hit_and_fresh(service):
