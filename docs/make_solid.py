@@ -336,8 +336,37 @@ def safe_figure(edge_m: float = 0.01, length_m: float = 2.4, pieces: int = 4):
     return out
 
 
+def tables(path: Path = Path(__file__).parent / "solid_studies.json"):
+    """Markdown tables of docs/solid.md from ``solid_studies.json`` (see :func:`studies`)."""
+    import json
+
+    rows = json.loads(path.read_text())
+    print("| longitudinal | fidelity | wall (s) | longitudinal-family modes below 2.5 kHz (Hz) |")
+    print("|---|---|---|---|")
+    for label in ("type-I", "type-II", "100 MN/m", "degraded", "type-III"):
+        for fid in ("beam", "solid"):
+            r = rows.get(f"track {label} {fid}")
+            if r:
+                modes = ", ".join(f"{f:.1f}" for f in r["longitudinal_hz"][:10])
+                more = f" (+{len(r['longitudinal_hz']) - 10})" if len(r["longitudinal_hz"]) > 10 else ""
+                print(f"| {label} | {fid} | {r['wall_s']} | {modes}{more} |")
+    print()
+    print("| type | fidelity | wall (s) | driving-point peaks of the x hammer test to 10 kHz (Hz, family) |")
+    print("|---|---|---|---|")
+    for c in (1, 2, 3, 4, 5):
+        for fid in ("beam", "solid"):
+            r = rows.get(f"rig {c} {fid}")
+            if r:
+                peaks = ", ".join(f"{f:.0f} {fam[:4] if fam else '-'}" for f, fam in r["peaks"][:12])
+                print(f"| {c} | {fid} | {r['wall_s']} | {peaks} |")
+
+
 if __name__ == "__main__":
     import sys
+
+    if "--tables" in sys.argv:
+        tables()
+        raise SystemExit(0)
 
     if "--safe" in sys.argv:
         safe_figure()
