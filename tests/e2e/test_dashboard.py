@@ -162,6 +162,8 @@ def test_modal_study_from_form_modes_table_and_shape(page, service, helpers):
     page.keyboard.press("Enter")
     page.wait_for_function("() => document.querySelector('.plot[data-kind=mode-shape]').layout.title.text.startsWith('Mode 1')")
     assert "Solver version" in page.inner_text(".run-meta")
+    # The run page says which model fidelity ran (the spec echo holds the default "beam").
+    assert page.inner_text(".run-meta dd[data-key=model-fidelity]").startswith("beam")
     helpers.shot(page, "run-modal")
     # "Edit as new" fills the form with this run's input.
     page.click("a:has-text('Edit as new')")

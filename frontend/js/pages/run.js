@@ -61,6 +61,9 @@ export async function render(view, ctx) {
       ["Solver version", run.solver_version || ""],
       ["Attempts", run.attempts ?? ""],
     ];
+    // Which model ran matters as much as its inputs: beam and solid fidelity differ above ~1.5 kHz.
+    const fidelity = run.spec?.model?.fidelity;
+    if (fidelity) rows.splice(2, 0, ["Model fidelity", fidelity === "solid" ? "solid (hex8 rail, CMS-reduced)" : "beam (Timoshenko rail)"]);
     if (run.cached_from) rows.push(["Computed by", h("a", { href: `#/runs/${run.cached_from}` }, shortId(run.cached_from))]);
     if (run.sweep_id) rows.push(["Sweep", h("a", { href: `#/sweeps/${run.sweep_id}` }, shortId(run.sweep_id))]);
     meta.replaceChildren(h("h2", {}, "Run"), h("dl.kv", {}, ...rows.flatMap(([k, v]) => [h("dt", {}, k), h("dd", { dataset: { key: k.toLowerCase().replace(/ /g, "-") } }, v)])),
