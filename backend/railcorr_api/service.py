@@ -36,6 +36,7 @@ import railcorr
 from railcorr.results import ResultItem, StudyResult, scalar_summary
 from railcorr.schema import canonical_study_json
 
+from .export import formats_for  # export imports .npy, never this module: no cycle
 from .models import (
     FINAL_STATUSES,
     IN_FLIGHT_STATUSES,
@@ -803,8 +804,6 @@ SUMMARY_ITEM = "summary"
 
 def list_results(session: Session, run: Run) -> list[dict[str, Any]]:
     """``[{"name", "type", "formats", "arrays"}]`` of a run; ``summary`` first when the run succeeded."""
-    from .export import formats_for  # lazy until export.py imports .npy (not .service) in every checkout
-
     out = []
     if run.status == S:
         out.append({"name": SUMMARY_ITEM, "type": "table", "formats": ["json"], "arrays": []})
