@@ -29,7 +29,7 @@ const ROUTES = [
   [/^\/sweeps\/([^/]+)$/, sweep, "queue"],
   [/^\/archive$/, archive, "archive"],
   [/^\/compare$/, compare, "archive"],
-  [/^\/measurements\/(new|fit)$/, measurement, "new"],
+  [/^\/measurements\/(new|fit)$/, measurement, "measurement"],
 ];
 
 function parseHash() {

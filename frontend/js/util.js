@@ -74,6 +74,8 @@ export const KIND_LABELS = {
   vehicle_track: "Vehicle-track",
   constraint_comparison: "Constraint comparison",
   sweep: "Sweep",
+  measurement: "Measured hammer test",
+  fit: "Model fit",
 };
 
 export function shortId(id) {

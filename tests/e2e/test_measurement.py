@@ -49,7 +49,10 @@ def test_upload_overlay_and_fit(page, service, helpers, tmp_path):
     model = hammer["model"]
 
     helpers.sign_in(page, service)
-    page.goto(f"{service.base_url}/#/measurements/new")
+    # The upload page is reached from the main navigation, as a user finds it.
+    page.click("#nav a:has-text('Import test')")
+    page.wait_for_selector("#m-files")
+    assert page.locator("#nav a[aria-current=page]").inner_text() == "Import test"
     page.set_input_files("#m-files", str(uff))
     page.fill("#m-name", "rig round trip")
     page.fill("#m-spec", json.dumps({"model": model}))
