@@ -74,7 +74,9 @@ services:
       redis:
         condition: service_healthy
     healthcheck:
-      test: ["CMD", "python", "-c", "import json,sys,urllib.request; sys.exit(json.load(urllib.request.urlopen('http://127.0.0.1:8000/api/health', timeout=5))['status'] != 'ok')"]
+      # The API container is healthy when it reaches its database and broker; "degraded" (no worker
+      # alive yet) is the workers' state, reported by /api/health but not a reason to mark the API down.
+      test: ["CMD", "python", "-c", "import json,sys,urllib.request; h=json.load(urllib.request.urlopen('http://127.0.0.1:8000/api/health', timeout=5)); sys.exit(not (h['database'] == h['broker'] == 'ok'))"]
       interval: 15s
       timeout: 10s
       retries: 5
