@@ -43,6 +43,25 @@ from .kalker import kalker_coefficients
 
 
 @numba.njit(cache=True)
+def weighted_flexibility_m_per_pa(a_m, b_m, g_pa, c11, c22, c23, xi, eta, phi_per_m):
+    """Kalker's FASTSIM flexibility L (m/Pa) of an a x b patch, weighted by the creepages.
+
+    L1 = 8a / (3 G C11), L2 = 8a / (3 G C22), L3 = pi a sqrt(a/b) / (4 G C23)
+    (Kalker's simplified theory), combined as
+    (|xi| L1 + |eta| L2 + c |phi| L3) / sqrt(xi^2 + eta^2 + c^2 phi^2) with
+    c = sqrt(a b); all creepages zero gives L1.
+    """
+    c = math.sqrt(a_m * b_m)
+    l1 = 8.0 * a_m / (3.0 * g_pa * c11)
+    l2 = 8.0 * a_m / (3.0 * g_pa * c22)
+    l3 = math.pi * a_m * math.sqrt(a_m / b_m) / (4.0 * g_pa * c23)
+    norm = math.sqrt(xi * xi + eta * eta + (c * phi_per_m) ** 2)
+    if norm > 0.0:
+        return (abs(xi) * l1 + abs(eta) * l2 + c * abs(phi_per_m) * l3) / norm
+    return l1
+
+
+@numba.njit(cache=True)
 def fastsim_kernel(a_m, b_m, normal_n, mu, xi, eta, phi_per_m, speed_m_per_s, g_pa, c11, c22, c23,
                    px, py, pz, sx, sy, cell_x, cell_y, cell_area, release, density):
     """FASTSIM on an ``(ny, nx)`` grid given by the shapes of the output arrays.
@@ -81,15 +100,7 @@ def fastsim_kernel(a_m, b_m, normal_n, mu, xi, eta, phi_per_m, speed_m_per_s, g_
                 cell_x[j, i] = 0.0
                 cell_y[j, i] = 0.0
         return 0.0, 0.0, 0.0
-    c = math.sqrt(a_m * b_m)
-    l1 = 8.0 * a_m / (3.0 * g_pa * c11)
-    l2 = 8.0 * a_m / (3.0 * g_pa * c22)
-    l3 = math.pi * a_m * math.sqrt(a_m / b_m) / (4.0 * g_pa * c23)
-    norm = math.sqrt(xi * xi + eta * eta + (c * phi_per_m) ** 2)
-    if norm > 0.0:
-        flex = (abs(xi) * l1 + abs(eta) * l2 + c * abs(phi_per_m) * l3) / norm
-    else:
-        flex = l1
+    flex = weighted_flexibility_m_per_pa(a_m, b_m, g_pa, c11, c22, c23, xi, eta, phi_per_m)
     dy = 2.0 * b_m / ny
     # Parabolic pressure at the cell centres, then normalised to sum to N.
     total = 0.0

@@ -65,6 +65,8 @@ import math
 import numba
 import numpy as np
 
+from .fastsim import weighted_flexibility_m_per_pa
+
 
 @numba.njit(cache=True)
 def _empty(ux, klo, khi, klo_new, khi_new, dep_lo, dwork):
@@ -108,17 +110,10 @@ def transient_fastsim_kernel(xc, travel_m, dt, a_m, b_m, normal_n, mu, xi, eta, 
         # not booked: without a patch there is no flexibility to release it by)
         _empty(ux, klo, khi, klo_new, khi_new, dep_lo, dwork)
         return 0.0, 0.0, 0.0
-    c = math.sqrt(a_m * b_m)
-    l1 = 8.0 * a_m / (3.0 * g_pa * c11)
-    l2 = 8.0 * a_m / (3.0 * g_pa * c22)
-    l3 = math.pi * a_m * math.sqrt(a_m / b_m) / (4.0 * g_pa * c23)
-    norm = math.sqrt(xi * xi + eta * eta + (c * phi_per_m) ** 2)
     if flex_per_a > 0.0:
         flex = flex_per_a * a_m
-    elif norm > 0.0:
-        flex = (abs(xi) * l1 + abs(eta) * l2 + c * abs(phi_per_m) * l3) / norm
     else:
-        flex = l1
+        flex = weighted_flexibility_m_per_pa(a_m, b_m, g_pa, c11, c22, c23, xi, eta, phi_per_m)
     dy = 2.0 * b_m / ny
     # Parabolic pressure, normalised with each strip's exact integral along x,
     # (4/3) h (1 - y^2/b^2): not with the sum over the points, which jumps
@@ -202,14 +197,9 @@ def flexibility_per_semi_axis(a_over_b: float, g_pa: float, c11: float, c22: flo
     depend on a only through it, so L / a is fixed by the patch shape, the
     elastic constants and the creepages. All creepages zero gives L1 / a.
     """
-    l1 = 8.0 / (3.0 * g_pa * c11)
-    l2 = 8.0 / (3.0 * g_pa * c22)
-    l3 = math.pi * math.sqrt(a_over_b) / (4.0 * g_pa * c23)
-    c_phi = math.sqrt(1.0 / a_over_b) * phi_times_a  # c phi, c = a sqrt(b / a)
-    norm = math.sqrt(xi * xi + eta * eta + c_phi**2)
-    if norm == 0.0:
-        return l1
-    return (abs(xi) * l1 + abs(eta) * l2 + abs(c_phi) * l3) / norm
+    # L scales with a at a fixed shape: a unit semi-axis a with b = a / (a/b) gives L / a,
+    # and phi per metre of that unit patch is phi * a.
+    return float(weighted_flexibility_m_per_pa(1.0, 1.0 / a_over_b, g_pa, c11, c22, c23, xi, eta, phi_times_a))
 
 
 @numba.njit(cache=True)
