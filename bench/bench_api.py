@@ -33,6 +33,7 @@ Writes ``bench/results/api.json``. Run: ``.venv/bin/python bench/bench_api.py``.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import shutil
@@ -95,33 +96,65 @@ def wait(predicate, timeout_s: float, what: str):
     raise TimeoutError(what)
 
 
-def bench(backend: str) -> dict:
-    tmp = Path(tempfile.mkdtemp(prefix=f"railcorr-bench-{backend}-"))
-    env = dict(os.environ, RAILCORR_DATA_DIR=str(tmp), RAILCORR_QUEUE_NAME=f"bench-{uuid.uuid4().hex[:6]}",
+class Deployment:
+    """One throw-away deployment of the service for a benchmark: data folder, environment, token.
+
+    ``procs`` are the processes the benchmark starts (each in its own session);
+    :func:`deployment` stops them, drops the PostgreSQL database and the Redis
+    database it used, and removes the data folder.
+    """
+
+    def __init__(self, tmp: Path, env: dict[str, str], token: str):
+        self.tmp, self.env, self.token = tmp, env, token
+        self.procs: list[subprocess.Popen] = []
+
+
+@contextlib.contextmanager
+def deployment(backend: str, prefix: str, redis_db: int):
+    """A fresh SQLite + filesystem (``backend="sqlite"``) or PostgreSQL + Redis deployment."""
+    tmp = Path(tempfile.mkdtemp(prefix=f"railcorr-{prefix}-{backend}-"))
+    env = dict(os.environ, RAILCORR_DATA_DIR=str(tmp), RAILCORR_QUEUE_NAME=f"{prefix}-{uuid.uuid4().hex[:6]}",
                OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1",
                NUMBA_CACHE_DIR=os.environ.get("NUMBA_CACHE_DIR", str(ROOT / ".cache" / "numba")))
-    drop = None
+    name = None
     if backend == "postgres":
         import psycopg
 
-        name = f"railcorr_bench_{uuid.uuid4().hex[:8]}"
+        name = f"railcorr_{prefix}_{uuid.uuid4().hex[:8]}"
         with psycopg.connect("host=127.0.0.1 user=postgres dbname=postgres", autocommit=True) as conn:
             conn.execute(f'CREATE DATABASE "{name}"')
-
-        def drop():
-            with psycopg.connect("host=127.0.0.1 user=postgres dbname=postgres", autocommit=True) as conn:
-                conn.execute(f'DROP DATABASE IF EXISTS "{name}" WITH (FORCE)')
-
         env["RAILCORR_DATABASE_URL"] = f"postgresql+psycopg://postgres@127.0.0.1:5432/{name}"
-        env["RAILCORR_BROKER_URL"] = "redis://127.0.0.1:6379/14"
+        env["RAILCORR_BROKER_URL"] = f"redis://127.0.0.1:6379/{redis_db}"
     else:
         env.pop("RAILCORR_DATABASE_URL", None)
         env.pop("RAILCORR_BROKER_URL", None)
-    procs: list[subprocess.Popen] = []
+    d = None
     try:
         token = subprocess.run([str(BIN / "railcorr"), "admin", "create-token", "--team", "bench", *(
-            ["--database-url", env["RAILCORR_DATABASE_URL"]] if backend == "postgres" else ["--data-dir", str(tmp)])],
+            ["--database-url", env["RAILCORR_DATABASE_URL"]] if name else ["--data-dir", str(tmp)])],
             env=env, check=True, capture_output=True, text=True).stdout.strip()
+        d = Deployment(tmp, env, token)
+        yield d
+    finally:
+        for p in (d.procs if d else []):
+            try:
+                os.killpg(p.pid, signal.SIGTERM)
+                p.wait(15)
+            except (ProcessLookupError, subprocess.TimeoutExpired):
+                os.killpg(p.pid, signal.SIGKILL)
+        if name:
+            import psycopg
+            import redis
+
+            with psycopg.connect("host=127.0.0.1 user=postgres dbname=postgres", autocommit=True) as conn:
+                conn.execute(f'DROP DATABASE IF EXISTS "{name}" WITH (FORCE)')
+            redis.Redis(host="127.0.0.1", port=6379, db=redis_db).flushdb()
+        shutil.rmtree(tmp, ignore_errors=True)
+
+
+def bench(backend: str) -> dict:
+    with deployment(backend, "bench", 14) as d:
+        tmp, env, token, procs = d.tmp, d.env, d.token, d.procs
         fill = subprocess.run([sys.executable, "-c", FILL, str(RUNS)], env=env, check=True, capture_output=True, text=True)
         fill_s = float(fill.stdout.strip())
         port = free_port()
@@ -174,19 +207,6 @@ def bench(backend: str) -> dict:
         out["queue"] = {"jobs": JOBS, "workers": 1, "study": SMALL_MODAL, "succeeded": states.count("succeeded"),
                         "elapsed_s": round(elapsed, 2), "jobs_per_minute": round(60.0 * JOBS / elapsed, 1)}
         return out
-    finally:
-        for p in procs:
-            try:
-                os.killpg(p.pid, signal.SIGTERM)
-                p.wait(15)
-            except (ProcessLookupError, subprocess.TimeoutExpired):
-                os.killpg(p.pid, signal.SIGKILL)
-        if drop:
-            drop()
-            import redis
-
-            redis.Redis(host="127.0.0.1", port=6379, db=14).flushdb()
-        shutil.rmtree(tmp, ignore_errors=True)
 
 
 # The queue's baseline: the same studies in one warm process, back to back.

@@ -33,20 +33,16 @@ import asyncio
 import json
 import os
 import random
-import shutil
-import signal
 import subprocess
 import sys
-import tempfile
 import time
-import uuid
 from pathlib import Path
 
 import httpx
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import Report, ratio  # noqa: E402
-from bench_api import FILL, _pg_up, free_port, wait  # noqa: E402
+from bench_api import FILL, _pg_up, deployment, free_port, wait  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 BIN = Path(sys.executable).parent
@@ -118,32 +114,8 @@ async def load(base: str, token: str, run_ids: list[str], done_id: str, item: st
 
 
 def bench(backend: str) -> dict:
-    tmp = Path(tempfile.mkdtemp(prefix=f"railcorr-load-{backend}-"))
-    env = dict(os.environ, RAILCORR_DATA_DIR=str(tmp), RAILCORR_QUEUE_NAME=f"load-{uuid.uuid4().hex[:6]}",
-               OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1",
-               NUMBA_CACHE_DIR=os.environ.get("NUMBA_CACHE_DIR", str(ROOT / ".cache" / "numba")))
-    drop = None
-    if backend == "postgres":
-        import psycopg
-
-        name = f"railcorr_load_{uuid.uuid4().hex[:8]}"
-        with psycopg.connect("host=127.0.0.1 user=postgres dbname=postgres", autocommit=True) as conn:
-            conn.execute(f'CREATE DATABASE "{name}"')
-
-        def drop():
-            with psycopg.connect("host=127.0.0.1 user=postgres dbname=postgres", autocommit=True) as conn:
-                conn.execute(f'DROP DATABASE IF EXISTS "{name}" WITH (FORCE)')
-
-        env["RAILCORR_DATABASE_URL"] = f"postgresql+psycopg://postgres@127.0.0.1:5432/{name}"
-        env["RAILCORR_BROKER_URL"] = "redis://127.0.0.1:6379/15"
-    else:
-        env.pop("RAILCORR_DATABASE_URL", None)
-        env.pop("RAILCORR_BROKER_URL", None)
-    procs: list[subprocess.Popen] = []
-    try:
-        token = subprocess.run([str(BIN / "railcorr"), "admin", "create-token", "--team", "bench", *(
-            ["--database-url", env["RAILCORR_DATABASE_URL"]] if backend == "postgres" else ["--data-dir", str(tmp)])],
-            env=env, check=True, capture_output=True, text=True).stdout.strip()
+    with deployment(backend, "load", 15) as d:
+        tmp, env, token, procs = d.tmp, d.env, d.token, d.procs
         subprocess.run([sys.executable, "-c", FILL, str(ARCHIVE_RUNS)], env=env, check=True, capture_output=True, text=True)
         port = free_port()
         log = open(tmp / "load.log", "ab")
@@ -164,19 +136,6 @@ def bench(backend: str) -> dict:
         out["result_item"] = items[0]
         out["archive_runs"] = ARCHIVE_RUNS + 1
         return out
-    finally:
-        for p in procs:
-            try:
-                os.killpg(p.pid, signal.SIGTERM)
-                p.wait(15)
-            except (ProcessLookupError, subprocess.TimeoutExpired):
-                os.killpg(p.pid, signal.SIGKILL)
-        if drop:
-            drop()
-            import redis
-
-            redis.Redis(host="127.0.0.1", port=6379, db=15).flushdb()
-        shutil.rmtree(tmp, ignore_errors=True)
 
 
 def _ok(c: httpx.Client) -> bool:
