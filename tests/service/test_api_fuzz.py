@@ -25,7 +25,15 @@ def test_schemathesis_finds_no_server_error(service, tmp_path):
            "--report", "junit", "--report-dir", str(tmp_path), "--no-color"]
     out = subprocess.run(cmd, capture_output=True, text=True, timeout=240)
     tail = (out.stdout + out.stderr)[-4000:]
-    assert out.returncode == 0, tail
+    if out.returncode != 0:
+        # Schemathesis also exits 1 for errors of its own that are no answer of the API (seen
+        # in CI: CPython 3.11's "SystemError: AST constructor recursion depth mismatch" while
+        # it compiles a generator). Those are tolerated only if the summary lists nothing but
+        # such runtime errors: no failure section, and every case below still has to pass.
+        summary = out.stdout.rsplit("SUMMARY", 1)[-1]
+        errors = re.search(r"Errors:\n(.*?)\n\s*\n", summary, re.S)
+        assert "Failures:" not in summary and errors, tail
+        assert all("Runtime Error" in line for line in errors.group(1).strip().splitlines()), tail
     m = re.search(r"(\d+) generated, (\d+) passed", out.stdout)
     assert m and m.group(1) == m.group(2) and int(m.group(1)) >= 200, tail
     print(f"[{service.backend}] schemathesis: {m.group(1)} cases, {m.group(2)} passed (no 5xx)")
