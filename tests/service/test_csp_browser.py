@@ -9,6 +9,7 @@ blocked: the check can fail.
 
 from __future__ import annotations
 
+import concurrent.futures
 import os
 import shutil
 import subprocess
@@ -60,19 +61,27 @@ def test_csp_lets_plotly_draw_and_export_png(tmp_path):
 
         base = f"http://127.0.0.1:{port}"
         wait_for(lambda: _up(base), 60, "the API")
-        with sync_playwright() as p:
-            browser = p.chromium.launch(executable_path=CHROMIUM, args=["--headless", "--no-sandbox", "--disable-gpu"])
-            page = browser.new_page()
-            errors: list[str] = []
-            page.on("pageerror", lambda exc: errors.append(str(exc)))
-            page.on("console", lambda msg: errors.append(msg.text) if msg.type == "error" else None)
-            page.goto(base + "/")
-            page.wait_for_function("window.done === true", timeout=30_000)
-            png, svg = page.evaluate("window.png"), page.evaluate("window.svg")
-            violations = page.evaluate("window.violations")
-            inline = page.evaluate("window.inlineRan === true")
-            n_traces = page.evaluate("document.querySelectorAll('#plot .trace, #plot .hm').length")
-            browser.close()
+        # Playwright's sync API refuses a thread whose event loop is already running, which is
+        # the main thread once the e2e tests' session browser is open: drive chromium from a
+        # thread of its own.
+        def drive():
+            with sync_playwright() as p:
+                browser = p.chromium.launch(executable_path=CHROMIUM, args=["--headless", "--no-sandbox", "--disable-gpu"])
+                page = browser.new_page()
+                errors: list[str] = []
+                page.on("pageerror", lambda exc: errors.append(str(exc)))
+                page.on("console", lambda msg: errors.append(msg.text) if msg.type == "error" else None)
+                page.goto(base + "/")
+                page.wait_for_function("window.done === true", timeout=30_000)
+                png, svg = page.evaluate("window.png"), page.evaluate("window.svg")
+                violations = page.evaluate("window.violations")
+                inline = page.evaluate("window.inlineRan === true")
+                n_traces = page.evaluate("document.querySelectorAll('#plot .trace, #plot .hm').length")
+                browser.close()
+                return png, svg, violations, inline, n_traces, errors
+
+        with concurrent.futures.ThreadPoolExecutor(1) as pool:
+            png, svg, violations, inline, n_traces, errors = pool.submit(drive).result(timeout=120)
         assert png.startswith("data:image/png;base64,") and len(png) > 1000, png[:80]
         assert svg.startswith("data:image/svg+xml"), svg[:80]
         assert n_traces >= 1
