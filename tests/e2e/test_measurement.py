@@ -103,7 +103,10 @@ def test_upload_overlay_and_fit(page, service, helpers, tmp_path):
     curves = [t for t in _traces(page, ".plot[data-kind=frf-magnitude][data-item=fit_frf]") if t["n"] > 100]
     names = " | ".join(t["name"] for t in curves)
     assert "initial" in names and "fitted" in names, names
-    # the fitted values with their standard errors, as the table shows them
+    # the fitted values with their standard errors, as the table shows them (the result cards
+    # draw one after another: wait for the table rather than read the page once)
+    page.wait_for_function("() => [...document.querySelectorAll('table.data')].some(t => t.innerText.includes('std error'))",
+                           timeout=30_000)
     table = page.evaluate(
         """() => { const t = [...document.querySelectorAll('table.data')].find(t => t.innerText.includes('std error'));
                    if (!t) return null;
