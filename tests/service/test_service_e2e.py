@@ -203,7 +203,9 @@ def test_cancel_a_running_run(service):
         assert c.get(f"/api/runs/{accepted['id']}/results").json() == []
         # A cancelled run can be retried: same id, next attempt, and it then finishes.
         retried = c.post(f"/api/runs/{accepted['id']}/retry").json()
-        assert retried["status"] == "queued" and retried["attempts"] == 2
+        # The answer reports the state after the message is sent: an idle worker may already
+        # have claimed the run by then (seen on PostgreSQL + Redis), so "running" is right too.
+        assert retried["status"] in ("queued", "running") and retried["attempts"] == 2, retried
     assert service.wait_status(accepted["id"], ("succeeded", "failed"), 180)["status"] == "succeeded"
 
 
