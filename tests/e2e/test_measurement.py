@@ -84,6 +84,13 @@ def test_upload_overlay_and_fit(page, service, helpers, tmp_path):
     page.wait_for_selector(".plot[data-kind=compare] .main-svg")
     overlay = _traces(page, ".plot[data-kind=compare]")
     assert len([t for t in overlay if t["n"] > 100]) >= 2, overlay
+    # The correlation card: the simulation is the very model that made the "measured" signals,
+    # so every response's FRAC is near 1 (only the added measurement noise keeps it below;
+    # 0.95 leaves room for it, a wrong pairing of responses gives far less).
+    page.wait_for_selector("section.correlation table.frac tbody tr")
+    fracs = [float(t) for t in page.locator("section.correlation table.frac tbody td").all_inner_texts() if t != "—"]
+    assert len(fracs) == 30 and min(fracs) > 0.95, fracs  # 10 accelerometers x 3 directions
+    assert page.locator("section.correlation table.paired-peaks tbody tr").count() >= 1
     helpers.shot(page, "measurement-compare")
 
     # fit: start 50 % off on the longitudinal stiffness and damping

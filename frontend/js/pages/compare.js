@@ -57,6 +57,8 @@ export async function render(view, ctx) {
   const entries = runs.map((r, i) => comparableEntries(r, lists[i]));
   const common = [...entries[0].keys()].filter((k) => entries.every((m) => m.has(k)));
   view.append(h("ul.compare-runs", {}, ...runs.map((r, i) => h("li", {}, h("span.swatch", { style: `background:${color(i)}` }), h("a", { href: `#/runs/${r.id}` }, labels[i]), ` — ${r.status}`))));
+  const correlation = correlationCard(runs, lists);
+  if (correlation) view.append(correlation);
   if (!common.length) {
     view.append(h("p.muted", {}, "These runs have no result in common that can be overlaid (FRFs, spectra, signals, ODS or modes of the same name; a constraint comparison's per-constraint results count under their base name)."));
     return;
@@ -232,4 +234,43 @@ function flatten(value, prefix = "", out = {}) {
     out[prefix] = Array.isArray(value) ? JSON.stringify(value) : value;
   }
   return out;
+}
+
+/**
+ * Test-analysis correlation of a measured hammer test with a simulated one (the first pair of
+ * such runs among those compared): FRAC per response and the measured peaks paired with the
+ * simulated modes, with the MAC of the measured ODS at each peak (GET /api/measurements/ID/compare).
+ */
+function correlationCard(runs, lists) {
+  const ok = (r) => r.status === "succeeded";
+  const measured = runs.find((r) => r.kind === "measurement" && ok(r));
+  const simulated = runs.find((r, i) => r.kind !== "measurement" && ok(r) && lists[i].some((e) => e.name === "frf"));
+  if (!measured || !simulated) return null;
+  const body = h("div", {}, h("p.muted", {}, "Correlating…"));
+  const card = h("section.card.correlation", { "aria-label": "Test-analysis correlation" },
+    h("h2", {}, `Test-analysis correlation: ${shortId(measured.id)} (measured) against ${shortId(simulated.id)} (simulated)`), body);
+  const num = (v, d = 4) => (v === null || v === undefined ? "—" : fmt(v, d));
+  api(`/measurements/${measured.id}/compare`, { query: { with: simulated.id } }).then((c) => {
+    const band = c.band_hz ? ` over ${num(c.band_hz[0])}–${num(c.band_hz[1])} Hz` : "";
+    // One row per position, one column per direction: FRAC to 4 decimals (1.000 hides a poor
+    // match's 0.9996 vs 0.95 no more than it has to), the number of lines used in the tooltip.
+    const dirs = [...new Set((c.frac || []).map((r) => r.direction))];
+    const positions = [...new Set((c.frac || []).map((r) => r.position))].sort((a, b) => a - b);
+    const cell = (p, d) => (c.frac || []).find((r) => r.position === p && r.direction === d);
+    const fixed = (v) => (v === null || v === undefined ? "—" : v.toFixed(4));
+    const frac = h("div.table-scroll", {}, h("table.data.frac", {},
+      h("caption", {}, `FRAC per response${band}, lines with measured coherence ≥ ${num(c.min_coherence, 2)}`),
+      h("thead", {}, h("tr", {}, h("th", { scope: "col" }, "position"), ...dirs.map((d) => h("th", { scope: "col" }, `FRAC ${d} (-)`)))),
+      h("tbody", {}, ...positions.map((p) => h("tr", {}, h("th", { scope: "row" }, String(p)),
+        ...dirs.map((d) => { const r = cell(p, d); return h("td", { title: r ? `${r.lines} lines` : "" }, r ? fixed(r.frac) : "—"); }))))));
+    const peaks = h("div.table-scroll", {}, h("table.data.paired-peaks", {},
+      h("caption", {}, "Measured peaks paired with simulated modes; MAC of the measured ODS (Im H) with the mode shapes"),
+      h("thead", {}, h("tr", {}, ...["measured (Hz)", "simulated (Hz)", "difference (%)", "MAC with that mode (-)", "best MAC (-)", "best-MAC mode (Hz)"]
+        .map((t) => h("th", { scope: "col" }, t)))),
+      h("tbody", {}, ...(c.paired_peaks || []).map((r) => h("tr", {}, h("td", {}, num(r.measured_hz)), h("td", {}, num(r.simulated_hz)),
+        h("td", {}, r.relative_difference === null || r.relative_difference === undefined ? "—" : num(100 * r.relative_difference, 3)),
+        h("td", {}, fixed(r.paired_mac)), h("td", {}, fixed(r.best_mac)), h("td", {}, num(r.best_mac_mode_hz)))))));
+    body.replaceChildren(frac, peaks);
+  }).catch((err) => body.replaceChildren(h("p.form-error", { role: "alert" }, `Correlation not available: ${err.message}`)));
+  return card;
 }
