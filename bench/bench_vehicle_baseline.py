@@ -23,7 +23,8 @@ solver code): the 2D vertical track of the paper in its simplest credible form,
   solves (the free response and the response to the unit contact load) and
   a scalar Newton on the Hertz force;
 * time step 10 us (the implicit scheme is unconditionally stable; 50 steps
-  per period at the top of the band, 2 kHz) over the same 1.2 m.
+  per period at the top of the band, 2 kHz) over the same distance as the
+  study's run (its default run_length_m, 2.4 m).
 
 The vehicle-track study does much more in the same run (3D beam rail with
 torsion and the paper's fastening, non-steady tangential contact, wear,
@@ -167,7 +168,7 @@ print(json.dumps({"wall_time_s": round(wall, 3), "steps": steps, "time_step_s": 
 def main() -> int:
     report = Report("vehicle_baseline",
                     "default vehicle-track study (warm modal-reduction cache) no slower than a plain-scipy "
-                    "implicit Newmark 2D beam track with Hertz contact over the same 1.2 m")
+                    "implicit Newmark 2D beam track with Hertz contact over the same run length")
     cache = tempfile.mkdtemp(prefix="railcorr-bench-cache-")
     os.environ["RAILCORR_CACHE_DIR"] = cache  # the children inherit it (never the user's cache)
     report.data["cache_dir"] = "a temporary folder of this run"
