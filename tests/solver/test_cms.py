@@ -118,3 +118,34 @@ def test_fixed_interface_cutoff_converges(full_interface_high, unreduced_hz):
     assert errors[0] > errors[1] > errors[2], errors
     # 4.5 x the band: below 0.05 % (measured 0.038 %).
     assert errors[2] < 5e-4, errors
+
+
+def test_residual_flexibility_completes_the_static_crown_flexibility(pieces, full_interface_high):
+    """Reduced K + the pieces' output residuals = the unreduced static flexibility, whatever the cut-off."""
+    import scipy.sparse as sp
+    import scipy.sparse.linalg as spla
+
+    K, _, _, index = cms.assemble_full(pieces)
+    rows = []
+    for comp, idx in zip(pieces, index):
+        coo = sp.coo_matrix(comp.outputs)
+        rows.append(sp.csr_matrix((coo.data, (coo.row, idx[coo.col])), shape=(coo.shape[0], K.shape[0])))
+    R = sp.vstack(rows).tocsc()
+    exact = np.asarray(R.T.multiply(spla.splu(sp.csc_matrix(K)).solve(R.T.toarray())).sum(axis=0)).ravel()
+    z = np.arange(2, R.shape[0], 3)  # the crown's vertical output rows
+    errors = {}
+    for factor in (1.5, 4.5):
+        reduced = [cms.truncate_modes(p, factor * BAND_HZ) for p in full_interface_high]
+        chain = cms.assemble_chain(reduced)
+        o = chain.outputs
+        kept = np.einsum("ij,ji->i", o, np.linalg.solve(chain.K, o.T))
+        residual = np.concatenate([np.diag(p["output_residual"]) for p in reduced])
+        errors[factor] = (np.max(np.abs(kept[z] - exact[z]) / exact[z]),
+                          np.max(np.abs(kept[z] + residual[z] - exact[z]) / exact[z]))
+    # Without the residual the static crown flexibility misses the truncated
+    # modes' share (measured: several per cent at 1.5 x the band); with it the
+    # static flexibility is the unreduced one to round-off (plain
+    # Craig-Bampton: every cut dof kept, so the split is exact); 1e-8.
+    for without, with_residual in errors.values():
+        assert with_residual < 1e-8, errors
+        assert without > 1e3 * with_residual, errors

@@ -77,6 +77,9 @@ def test_solid_rejects_a_lateral_hammer_on_half_a_section():
         run_study(parse_study(spec))
 
 
-def test_rolling_studies_refuse_solid_fidelity():
-    with pytest.raises(ValueError, match="model.fidelity"):
-        parse_study({"kind": "vehicle_track", "model": {"fidelity": "solid"}})
+def test_rolling_studies_in_solid_fidelity_keep_the_run_length_bound():
+    # solid fidelity is accepted for rolling studies (tests/solver/test_solid_vehicle.py);
+    # the wheel must still stay in the fine zone (2.12 m from O on 4 spans)
+    parse_study({"kind": "vehicle_track", "model": {**TRACK, "fidelity": "solid"}, "run_length_m": 2.0})
+    with pytest.raises(ValueError, match="run_length_m"):
+        parse_study({"kind": "vehicle_track", "model": {**TRACK, "fidelity": "solid"}, "run_length_m": 2.5})

@@ -416,11 +416,8 @@ def _check_run_length(run_length_m: float, model: TrackModel) -> None:
     # depends on the track's layout; numpy-only code, safe for the backend.
     from .track_layout import max_run_length_m
 
-    if model.fidelity == "solid":
-        # The rolling (vehicle-track) studies take their modes and residuals
-        # from the beam track (solvers/transient.py); the solid chain does not
-        # provide the crown-line tables and the indentation correction yet.
-        raise ValueError("model.fidelity: 'solid' is available for modal and hammer studies; rolling studies need 'beam'")
+    # Solid fidelity rolls on the CMS chain's crown-line tables with the
+    # local indentation removed (models/solid_contact.py); same fine zone.
     limit = max_run_length_m(model)
     if run_length_m > limit:
         raise ValueError(

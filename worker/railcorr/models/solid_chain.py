@@ -380,6 +380,40 @@ class SolidChainModel:
                 vals.append(w * local)
         return sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(x.size, self.n))
 
+    #: Per piece, the crown-output residual flexibility of its truncated
+    #: fixed-interface modes ((p_j, p_j), m/N; :func:`railcorr.solvers.cms.craig_bampton`),
+    #: or None where the pieces do not carry it.
+    output_residuals: list | None = None
+
+    def output_operator(self, x_m, direction: str) -> sp.csr_matrix:
+        """Rows (len(x), P) on the stacked piece crown outputs (P = sum of the pieces' output rows).
+
+        The same station interpolation as :meth:`displacement_operator`, but
+        onto the pieces' output rows instead of the chain coordinates: with
+        :meth:`residual_matrix` it gives the static flexibility of the
+        fixed-interface modes the reduction left out.
+        """
+        if direction not in _DIRS:
+            raise ValueError(f"direction must be x, y or z, got {direction!r}")
+        x = np.atleast_1d(np.asarray(x_m, float))
+        xs = self.station_x_m
+        if np.any(x < xs[0] - 1e-9) or np.any(x > xs[-1] + 1e-9):
+            raise ValueError(f"x_m outside the rail ({xs[0]:g} .. {xs[-1]:g} m)")
+        starts = np.concatenate([[0], np.cumsum([o.shape[0] for o in self._outputs])])
+        d = _DIRS[direction]
+        e = np.clip(np.searchsorted(xs, x, side="right") - 1, 0, xs.size - 2)
+        t = np.clip((x - xs[e]) / (xs[e + 1] - xs[e]), 0.0, 1.0)
+        rows = np.concatenate([np.arange(x.size), np.arange(x.size)])
+        cols = np.concatenate([starts[self._owner[e]] + self._base[e] + d, starts[self._owner[e + 1]] + self._base[e + 1] + d])
+        vals = np.concatenate([1 - t, t])
+        return sp.csr_matrix((vals, (rows, cols)), shape=(x.size, int(starts[-1])))
+
+    def residual_matrix(self) -> sp.csr_matrix | None:
+        """Block-diagonal (P, P) of the pieces' crown residual flexibilities, m/N (None without them)."""
+        if self.output_residuals is None:
+            return None
+        return sp.block_diag([sp.csr_matrix(r) for r in self.output_residuals], format="csr")
+
     def readout_operator(self, direction: str) -> sp.csr_matrix:
         return self.displacement_operator(self.positions_m, direction, "head_top")
 

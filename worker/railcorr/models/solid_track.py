@@ -130,11 +130,36 @@ def build_piece(spec: TrackModel, section, x0_m: float, x1_m: float, seat_m: flo
     return finish_component(piece, rail_K, rail_M, first, last, extra_mass_dofs=sl)
 
 
+def crown_cut_positions(comp) -> list[int]:
+    """Positions of the railhead crown node's free dofs in the left cut's boundary list (the right's are the same).
+
+    Read from the component's crown output rows (station 0: rows 0-2, each
+    a unit entry at the crown dof's free index).
+    """
+    out = comp.outputs.tocsr() if hasattr(comp.outputs, "tocsr") else comp.outputs
+    left = np.asarray(comp.left, int)
+    right = np.asarray(comp.right, int)
+    nst = out.shape[0] // 3
+    pos_l, pos_r = [], []
+    for c in range(3):
+        for row, side, pos in ((c, left, pos_l), (3 * (nst - 1) + c, right, pos_r)):
+            cols = out[row].indices
+            if cols.size:
+                hit = np.flatnonzero(side == cols[0])
+                if hit.size:
+                    pos.append(int(hit[0]))
+    if pos_l != pos_r:
+        raise RuntimeError("the crown node's place differs between the two cuts of the span")
+    return pos_l
+
+
 def _key(spec: TrackModel, role: str, x0: float, x1: float, seat: float) -> dict:
     d = spec.model_dump(mode="json")
     for k in ("span_count", "element_length_m", "coarse_element_length_m", "rigid_column_stiffness_n_per_m", "loss_factor"):
         d.pop(k, None)
-    d.update(role=role, piece_length_m=round(x1 - x0, 12), seat_from_start_m=round(seat - x0, 12))
+    # cb_format 3: the pieces carry their crown residual flexibility
+    # (output_residual) and the cut basis holds the crown node's dofs
+    d.update(role=role, piece_length_m=round(x1 - x0, 12), seat_from_start_m=round(seat - x0, 12), cb_format=3)
     return d
 
 
@@ -167,7 +192,7 @@ def build_solid_track(spec: TrackModel, progress: Callable[[float, str], None] |
 
         def compute():
             comp, xs = build_piece(spec, get_section(), x0, x1, seat, left, right)
-            out = cms.craig_bampton(comp, spec.solid_fixed_interface_hz, interface=interface(left, right), slab_m=SLAB_M)
+            out = cms.craig_bampton(comp, spec.solid_fixed_interface_hz, interface=interface(left, right, comp), slab_m=SLAB_M)
             out["stations_from_start_m"] = xs - x0
             return out
 
@@ -177,10 +202,11 @@ def build_solid_track(spec: TrackModel, progress: Callable[[float, str], None] |
     mid = sleepers.size // 2
     # The interior span chooses the cut basis (characteristic constraint
     # modes of the cut between two interior spans); the end pieces reuse it.
-    span = reduced("interior", mid, lambda left, right: cms.characteristic_modes(spec.solid_interface_modes))
+    span = reduced("interior", mid, lambda left, right, comp: cms.characteristic_modes(
+        spec.solid_interface_modes, extra_dofs=crown_cut_positions(comp)))
     psi = span["psi_right"]
     report(0.5, "span reduction")
-    given = lambda left, right: (psi if left else None, psi if right else None)  # noqa: E731
+    given = lambda left, right, comp: (psi if left else None, psi if right else None)  # noqa: E731
     ends = {0: reduced("end-left", 0, given), sleepers.size - 1: reduced("end-right", sleepers.size - 1, given)}
     report(0.8, "chain")
     pieces, xs = [], []
@@ -225,5 +251,7 @@ def build_solid_track(spec: TrackModel, progress: Callable[[float, str], None] |
         fine_zone_m=lay["fine_zone_m"],
         origin_x_m=lay["origin_m"],
     )
+    # crown residual flexibility of each piece's truncated fixed-interface modes
+    model.output_residuals = [p["output_residual"] for p in pieces] if all("output_residual" in p for p in pieces) else None
     report(1.0, "chain")
     return model

@@ -104,7 +104,9 @@ def craig_bampton(
     Returns a dict of arrays in coordinates ``[q_m, p_left, p_right]``:
     ``K``, ``M``, ``C`` (r, r), ``outputs`` (p, r), ``family_<name>`` (r, r),
     ``psi_left`` / ``psi_right`` (the bases used), ``fixed_interface_hz``
-    (m,) and ``sizes`` = (m, c_left, c_right, n_full).
+    (m,), ``sizes`` = (m, c_left, c_right, n_full) and, with outputs,
+    ``output_residual`` (p, p): the static output flexibility of the
+    fixed-interface modes left out (units of output per unit load).
     """
     n = comp.n
     left = np.asarray(comp.left, int)
@@ -210,6 +212,17 @@ def craig_bampton(
         "sizes": np.array([m, psi_l.shape[1], psi_r.shape[1], n]),
     }
     out["outputs"] = rows(comp.outputs) if comp.outputs is not None else np.zeros((0, r))
+    if comp.outputs is not None:
+        # Residual flexibility of the fixed-interface modes left out, on the
+        # outputs (p, p): R_i (K_ii^-1 - Phi Lambda^-1 Phi^T) R_i^T. The
+        # reduced K holds only the kept modes' static share of a load on
+        # the interior; with this the static output flexibility is that of
+        # the full component (interfaces fixed), as in Craig-Chang /
+        # MacNeal residual flexibility. Zero rows at boundary outputs.
+        Ri = sp.csr_matrix(comp.outputs)[:, i]
+        full = Ri @ lu.solve(Ri.T.toarray())
+        kept = Ri @ vecs
+        out["output_residual"] = _sym(np.asarray(full) - (kept / vals) @ kept.T)
     for name in FAMILY_NAMES:
         D = comp.family_mass.get(name)
         if D is None:
@@ -258,7 +271,7 @@ def _m_orthonormal(V: np.ndarray, M: np.ndarray) -> np.ndarray:
     return np.linalg.solve(L, V.T).T
 
 
-def characteristic_modes(count: int) -> Callable:
+def characteristic_modes(count: int, extra_dofs=None) -> Callable:
     """An ``interface`` chooser for :func:`craig_bampton`: ``count`` characteristic constraint modes.
 
     For a piece of a chain of identical pieces the cut joins this piece's
@@ -266,9 +279,26 @@ def characteristic_modes(count: int) -> Callable:
     are ``K_rr + K_ll`` (and M likewise): their lowest ``count`` eigenvectors
     (Castanier, Tan & Pierre 2001) serve both sides. A piece with one cut
     uses that side alone.
+
+    ``extra_dofs``: positions in the cut's boundary dofs (the same on both
+    sides) whose unit motions join the basis after the ``count`` modes (the
+    whole basis then M-orthonormal): the railhead crown node of the cut, so
+    that a wheel load standing on the cut finds its local static field there
+    instead of only what the smooth characteristic modes can carry.
     """
 
     def choose(k_ll, m_ll, k_rr, m_rr, rigid_ll=None, rigid_rr=None):
+        psi_l, psi_r = _choose(k_ll, m_ll, k_rr, m_rr, rigid_ll, rigid_rr)
+        if not extra_dofs:
+            return psi_l, psi_r
+        mc = _sym(sum(mm for mm in (m_ll, m_rr) if mm is not None))
+        psi = psi_l if psi_l is not None else psi_r
+        unit = np.zeros((psi.shape[0], len(extra_dofs)))
+        unit[np.asarray(extra_dofs, int), np.arange(len(extra_dofs))] = 1.0
+        psi = _m_orthonormal(np.hstack([psi, unit]), mc)
+        return (psi if k_ll is not None else None), (psi if k_rr is not None else None)
+
+    def _choose(k_ll, m_ll, k_rr, m_rr, rigid_ll=None, rigid_rr=None):
         ks = [k for k in (k_ll, k_rr) if k is not None]
         ms = [mm for mm in (m_ll, m_rr) if mm is not None]
         if not ks:
@@ -459,6 +489,12 @@ def truncate_modes(piece: dict, cutoff_hz: float) -> dict:
         if key in ("K", "M", "C") or key.startswith("family_"):
             out[key] = val[np.ix_(idx, idx)]
     out["outputs"] = piece["outputs"][:, idx]
+    if "output_residual" in piece:
+        # the dropped modes' static share joins the residual flexibility
+        drop = np.setdiff1d(np.arange(m), keep_m)
+        phi = piece["outputs"][:, drop]
+        w2 = (2 * np.pi * piece["fixed_interface_hz"][drop]) ** 2
+        out["output_residual"] = piece["output_residual"] + (phi / w2) @ phi.T
     out["fixed_interface_hz"] = piece["fixed_interface_hz"][keep_m]
     out["sizes"] = np.array([keep_m.size, nl, nr, nfull])
     return out

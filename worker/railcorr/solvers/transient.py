@@ -279,16 +279,7 @@ def reduction_from_modes(
     if patch_half_length_m:
         # The filter as a banded operator on the grid (rows summing to 1),
         # applied to the railhead operators before anything else.
-        weights = patch_weights(patch_half_length_m, grid_step_m)
-        half = len(weights) // 2
-        rows, cols, vals = [], [], []
-        for j, wj in enumerate(weights):
-            idx = np.clip(np.arange(count) + j - half, 0, count - 1)
-            rows.append(np.arange(count))
-            cols.append(idx)
-            vals.append(np.full(count, wj))
-        filt = sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
-                             shape=(count, count))
+        filt = patch_filter(count, patch_half_length_m, grid_step_m)
         dz = filt @ dz
         dx = filt @ dx
         if dxa is not None:
@@ -322,6 +313,25 @@ def reduction_from_modes(
                           np.ascontiguousarray(cm), diag,
                           {"grid_step_m": grid_step_m, "patch_half_length_m": patch_half_length_m}, static_z,
                           static_x, shapes_xa, static_xz, static_xz_d2)
+
+
+def patch_filter(count: int, half_length_m: float | None, step_m: float) -> sp.csr_matrix:
+    """The contact filter on a uniform grid of ``count`` points ``step_m`` apart: (count, count), rows summing to 1.
+
+    Row i averages grid points around i with :func:`patch_weights` (indices
+    clipped at the grid ends); ``half_length_m`` None or 0 gives the identity.
+    """
+    if not half_length_m:
+        return sp.identity(count, format="csr")
+    weights = patch_weights(half_length_m, step_m)
+    half = len(weights) // 2
+    rows, cols, vals = [], [], []
+    for j, wj in enumerate(weights):
+        idx = np.clip(np.arange(count) + j - half, 0, count - 1)
+        rows.append(np.arange(count))
+        cols.append(idx)
+        vals.append(np.full(count, wj))
+    return sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(count, count))
 
 
 def patch_weights(half_length_m: float, step_m: float) -> np.ndarray:

@@ -232,6 +232,13 @@ def _reduce(model, modal, x_start_m: float, x_end_m: float, fmax_hz: float, patc
         SHAPE_GRID_M, loss_factor=model.loss_factor, patch_half_length_m=patch_half_length_m,
         stiffness_matrix=model.K,
     )
+    if getattr(model, "info", {}).get("fidelity") == "solid":
+        # The solid's crown receptance holds part of the local indentation
+        # that Hertz holds: measured and removed (models/solid_contact.py).
+        from ..models.solid_contact import add_fixed_interface_residual, local_indentation, remove_local_indentation
+
+        add_fixed_interface_residual(reduction, model, patch_half_length_m)
+        remove_local_indentation(reduction, local_indentation(model, patch_half_length_m, SHAPE_GRID_M), model.station_x_m)
     size = np.maximum(np.abs(reduction.shapes_z).max(axis=0), np.abs(reduction.shapes_x).max(axis=0))
     keep = size > PARTICIPATION_FLOOR * size.max()
     reduction = reduction.subset(keep)
@@ -274,8 +281,8 @@ def reduced_track(study, model_spec, a_static_m: float, progress: Progress, stop
     change of any of them computes a new reduction.
     """
     from ..models import build_model
-    from ..solvers.modal import modal_analysis
     from ..track_layout import layout
+    from .modal import model_modes
 
     # position O and the rail's ends from the layout alone (numpy), so a cache
     # hit needs no FE assembly; the model built on a miss is checked against it
@@ -290,11 +297,11 @@ def reduced_track(study, model_spec, a_static_m: float, progress: Progress, stop
 
     def compute() -> dict[str, np.ndarray]:
         progress(0.0, "assembling")
-        model = build_model(model_spec)
+        model = build_model(model_spec, progress=scaled(progress, 0.0, 0.02))
         if abs(model.origin_x_m - x0) > 1e-9 or abs(model.rail_x_range_m[1] - hi) > 1e-9:
             raise RuntimeError("the track model's origin or length differs from its layout")
         stop_check()
-        modal = modal_analysis(model, study.mode_fmax_hz, progress=scaled(progress, 0.02, 0.3))
+        modal = model_modes(model, study.mode_fmax_hz, progress=scaled(progress, 0.02, 0.3))
         stop_check()
         track = _reduce(model, modal, x_from, x_to, study.mode_fmax_hz, a_static_m)
         arrays = {name: getattr(track, name) for name in _REDUCTION_ARRAYS}
@@ -315,6 +322,12 @@ def reduced_track(study, model_spec, a_static_m: float, progress: Progress, stop
         "patch_half_length_m": float(a_static_m),
         "participation_floor": PARTICIPATION_FLOOR,
     }
+    if getattr(model_spec, "fidelity", "beam") == "solid":
+        from ..models import solid_contact
+
+        # the indentation correction's constants (beam keys stay as they were)
+        key["solid_indentation"] = {"near_field_m": solid_contact.NEAR_FIELD_M, "fit_reach_m": solid_contact.FIT_REACH_M,
+                                    "average_m": solid_contact.AVERAGE_M, "format": 3}
     arrays = cached_arrays("vehicle-track-reduction", key, compute, cache_dir=cache_dir)
     fields = {name: arrays[name] for name in _REDUCTION_ARRAYS}
     fields.update({name: arrays.get(name) for name in _REDUCTION_OPTIONAL})

@@ -1,0 +1,110 @@
+"""The vehicle-track study in solid fidelity, and the indentation the solid shares with Hertz.
+
+Small models: a 4-span type-II track on 20 mm (and 30 mm) meshes, modes to
+2 kHz; the full-size runs and the mesh-convergence table are in
+docs/solid.md ("Indentation under the wheel", "Rolling studies").
+"""
+
+from __future__ import annotations
+
+import pytest
+
+from railcorr.contact.hertz import RAIL_54E1_CROWN_RADIUS_M, wheel_rail_hertz
+from railcorr.models import build_model
+from railcorr.models.solid_contact import local_indentation
+from railcorr.schema import TrackModel, parse_study
+from railcorr.studies import run_study
+from railcorr.studies.vehicle_track import reduced_track
+
+TRACK = {"preset": "paper-track", "span_count": 4, "longitudinal": "type-II",
+         "solid_section_edge_m": 0.02, "solid_station_spacing_m": 0.02}
+#: Default wheel + bogie + car body masses times g (railcorr.models.vehicle), N.
+Q_N = 10450.0 * 9.81
+#: The run's Hertz contact (default wheel, the track's steel) and its static
+#: half-length a, m: the contact filter's half-length, as in the study.
+_SPEC = TrackModel(**TRACK)
+HERTZ = wheel_rail_hertz(0.46, RAIL_54E1_CROWN_RADIUS_M, _SPEC.young_modulus_pa, _SPEC.poisson_ratio)
+A_STATIC_M = HERTZ.semi_axes_m(Q_N)[0]
+
+
+@pytest.fixture(scope="module")
+def cache(tmp_path_factory):
+    # one cache for the module: the 20 mm pieces are reduced once
+    return tmp_path_factory.mktemp("solid-vehicle-cache")
+
+
+@pytest.fixture(autouse=True)
+def _use_cache(cache, monkeypatch):
+    monkeypatch.setenv("RAILCORR_CACHE_DIR", str(cache))
+
+
+def _study(fidelity: str):
+    # 2.0 m from O (the span_count 4 track allows 2.12 m), the moving start,
+    # the first 0.1 m left out: the window holds three sleeper spans.
+    return parse_study({"kind": "vehicle_track", "model": {**TRACK, "fidelity": fidelity}, "run_length_m": 2.0,
+                        "mode_fmax_hz": 2000.0, "start": "moving", "settle_m": 0.1})
+
+
+def _keys(d: dict, prefix: str = "") -> set[str]:
+    out = set()
+    for k, v in d.items():
+        out.add(prefix + k)
+        if isinstance(v, dict) and k not in ("start_state", "method"):
+            out |= _keys(v, prefix + k + ".")
+    return out
+
+
+def test_solid_vehicle_track_run(cache):
+    solid = run_study(_study("solid")).summary
+    beam = run_study(_study("beam")).summary
+    assert _keys(solid) - {"wall_time_s"} == _keys(beam) - {"wall_time_s"}
+    # Mean forces over the window (1.88 m, about 3 spans): the static wheel
+    # load and the set traction 0.15 Q. Over a long run the mean contact force
+    # is the vehicle's weight (its vertical momentum stays bounded); what is
+    # left over a finite window is the wheel's and the car body's slow motion
+    # not averaging out. Measured here: N 0.991 Q (beam 0.993 Q on the same
+    # run), Fx 0.1504 Q; 1 % as the issue asks.
+    assert solid["normal_force"]["mean_n"] == pytest.approx(Q_N, rel=0.01)
+    assert solid["longitudinal_force"]["mean_n"] == pytest.approx(0.15 * Q_N, rel=0.01)
+    # The solid's static deflection under the wheel differs from the beam's
+    # by the section's own compliance (web and foot), a few per cent; 10 %.
+    assert solid["start_state"]["rail_z_m"] == pytest.approx(beam["start_state"]["rail_z_m"], rel=0.10)
+    # The reduction the run used carries the indentation correction (cached).
+    study = _study("solid")
+    assert study.vehicle.wheel_radius_m == 0.46
+    reduced = reduced_track(study, study.model, A_STATIC_M, lambda f, p: None, lambda: None)
+    assert reduced.from_cache
+    corr = reduced.reduction.info["indentation_correction"]
+    assert corr["local_z"] > 0.0
+
+
+def test_indentation_is_measured_and_removed():
+    """The local part of the crown receptance: none on a beam, some on a solid, and the rest converges."""
+    beam = build_model(TrackModel(**{**TRACK, "fidelity": "beam"}))
+    b = local_indentation(beam, A_STATIC_M)
+    # A beam holds no indentation: the fit must give its own receptance back.
+    # Measured -0.1 % (the filtered kink of the fit's |s| term on a 10 mm
+    # element mesh); 0.3 % bound, a third of the solid's smallest local part.
+    assert abs(b["local_z"]) < 3e-3 * b["raw_z"]
+    assert abs(b["local_x"]) < 3e-3 * b["raw_x"]
+    solids = {}
+    for edge in (0.03, 0.02):
+        spec = TrackModel(**{**TRACK, "fidelity": "solid", "solid_section_edge_m": edge, "solid_station_spacing_m": edge})
+        solids[edge] = local_indentation(build_model(spec), A_STATIC_M)
+    # The rail's share of the linearised Hertz compliance 2 delta / (3 Q)
+    # (equal elastic constants: half of it each body, 0.344 nm/N) bounds what
+    # these coarse solids hold of the indentation: a displacement FE is stiffer
+    # than the continuum. (A finer mesh under a one-node-row load would pass
+    # it in the end: a line load's field is singular.)
+    rail_share = 0.5 * 2.0 * HERTZ.approach_m(Q_N) / (3.0 * Q_N)
+    for c in solids.values():
+        assert 0.0 < c["local_z"] < rail_share
+        assert 0.0 < c["local_x"]
+    # The solid holds more of the indentation as the mesh is refined
+    # (measured: local part 0.233 and 0.277 nm/N at 30 and 20 mm, raw
+    # receptance 7.320 and 7.380 nm/N, 0.8 % apart); what is left, the
+    # structural receptance, agrees between the meshes within 0.5 % (measured
+    # 0.23 %; 30 to 10 mm in docs/solid.md).
+    assert solids[0.02]["local_z"] > solids[0.03]["local_z"]
+    assert solids[0.02]["raw_z"] > solids[0.03]["raw_z"]
+    assert solids[0.02]["smooth_z"] == pytest.approx(solids[0.03]["smooth_z"], rel=5e-3)
