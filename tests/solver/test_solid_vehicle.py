@@ -83,8 +83,8 @@ def test_indentation_is_measured_and_removed():
     beam = build_model(TrackModel(**{**TRACK, "fidelity": "beam"}))
     b = local_indentation(beam, A_STATIC_M)
     # A beam holds no indentation: the fit must give its own receptance back.
-    # Measured -0.1 % (the filtered kink of the fit's |s| term on a 10 mm
-    # element mesh); 0.3 % bound, a third of the solid's smallest local part.
+    # Measured -0.07 % (the fit's remaining error on a smooth 10 mm element
+    # mesh); 0.3 % bound, under the solid's smallest local part (3 %).
     assert abs(b["local_z"]) < 3e-3 * b["raw_z"]
     assert abs(b["local_x"]) < 3e-3 * b["raw_x"]
     solids = {}
@@ -101,10 +101,10 @@ def test_indentation_is_measured_and_removed():
         assert 0.0 < c["local_z"] < rail_share
         assert 0.0 < c["local_x"]
     # The solid holds more of the indentation as the mesh is refined
-    # (measured: local part 0.233 and 0.277 nm/N at 30 and 20 mm, raw
-    # receptance 7.320 and 7.380 nm/N, 0.8 % apart); what is left, the
+    # (measured: local part 0.227 and 0.271 nm/N at 30 and 20 mm, raw
+    # receptance 7.316 and 7.375 nm/N, 0.8 % apart); what is left, the
     # structural receptance, agrees between the meshes within 0.5 % (measured
-    # 0.23 %; 30 to 10 mm in docs/solid.md).
+    # 0.21 %; 30 to 10 mm in docs/solid.md, docs/make_solid_contact.py).
     assert solids[0.02]["local_z"] > solids[0.03]["local_z"]
     assert solids[0.02]["raw_z"] > solids[0.03]["raw_z"]
     assert solids[0.02]["smooth_z"] == pytest.approx(solids[0.03]["smooth_z"], rel=5e-3)
