@@ -96,7 +96,11 @@ export async function render(view, ctx) {
     const table0 = sweep.table || [];
     await Promise.all(table0.map(async (r) => {
       if (!r.run_id) return;
-      if (!designCache.has(r.run_id)) designCache.set(r.run_id, designValues(baseKind, r.run_id));
+      // A failed read is forgotten, so that the next load asks again instead of failing for good.
+      if (!designCache.has(r.run_id)) designCache.set(r.run_id, designValues(baseKind, r.run_id).catch((err) => {
+        designCache.delete(r.run_id);
+        throw err;
+      }));
       Object.assign(r, await designCache.get(r.run_id));
     }));
     const done = sweep.points.filter((p) => p.status === "succeeded").length;
@@ -170,13 +174,18 @@ export async function render(view, ctx) {
   ySel.addEventListener("change", drawChart);
   await load();
   let pending = null;
-  const reloadSoon = () => {
+  const reloadSoon = (delayMs = 500) => {
     if (pending) return;
     pending = setTimeout(() => {
       pending = null;
-      load().catch(() => {});
-    }, 500);
+      // A load that fails (a busy server's 503, a dropped connection) is tried again.
+      load().catch(() => reloadSoon(2000));
+    }, delayMs);
   };
+  // Events drive the page; a slow poll while points are in flight covers an event the
+  // stream never delivered (it was reconnecting when the last point finished).
+  const inFlight = () => !sweep || sweep.points.some((p) => p.status === "queued" || p.status === "running");
+  const poll = setInterval(() => inFlight() && reloadSoon(), 10_000);
   // Re-read when the stream (re)opens: points that finished between the
   // first load and the connection send no event of their own.
   const close = subscribe(
@@ -186,6 +195,7 @@ export async function render(view, ctx) {
   );
   return () => {
     close();
+    clearInterval(poll);
     clearTimeout(pending);
   };
 }
