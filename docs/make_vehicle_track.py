@@ -178,29 +178,18 @@ def seat_harmonics() -> None:
 
     The vertical deflection under a unit vertical railhead load, both at x,
     for x over four spans of the fine zone every 5 mm (span_count 20,
-    type-I), Hann window over the record; the same computation as
-    tests/vehicle/test_vt_seat.py.
+    type-I), Hann window over the record (railcorr.post.receptance, which
+    tests/vehicle/test_vt_seat.py checks).
     """
-    import scipy.sparse as sp
-    from scipy.sparse.linalg import splu
-
+    from railcorr.post.receptance import sleeper_harmonics
     from railcorr.schema import TrackModel
 
-    spans, orders = 4, np.arange(7, 18)
+    orders = np.arange(7, 18)
     out = {}
     for seat in ("points", "distributed"):
-        m = build_model(TrackModel(span_count=20, seat=seat, longitudinal="type-I"))
-        sleepers = np.array(m.info["sleepers_m"])
-        first = sleepers[sleepers >= m.fine_zone_m[0] + 1e-9].min()
-        n = spans * 120
-        xs = first + 0.6 / 120 * np.arange(n)
-        d = m.displacement_operator(xs, "z", "head_top")
-        sol = splu(sp.csc_matrix(m.K)).solve(np.asarray(d.T.todense()))
-        rec = np.einsum("ij,ji->i", np.asarray(d.todense()), sol)
-        w = np.hanning(n)
-        amp = 2 * np.abs(np.fft.rfft((rec - rec.mean()) * w)) / w.sum()
-        out[seat] = {"orders": orders.tolist(), "amplitude_m_per_n": amp[spans * orders].tolist(),
-                     "mean_m_per_n": float(rec.mean()), "x_m": (xs - first).tolist(), "receptance_m_per_n": rec.tolist()}
+        h = sleeper_harmonics(build_model(TrackModel(span_count=20, seat=seat, longitudinal="type-I")))
+        out[seat] = {"orders": h.orders.tolist(), "amplitude_m_per_n": h.amplitude_m_per_n.tolist(),
+                     "mean_m_per_n": h.mean_m_per_n, "x_m": h.x_m.tolist(), "receptance_m_per_n": h.receptance_m_per_n.tolist()}
     numbers["seat_harmonics"] = {k: {kk: v[kk] for kk in ("orders", "amplitude_m_per_n", "mean_m_per_n")}
                                  for k, v in out.items()}
     fig, ax = plt.subplots(1, 2, figsize=(11, 3.8))

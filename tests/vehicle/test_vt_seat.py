@@ -2,10 +2,8 @@
 
 import numpy as np
 import pytest
-import scipy.sparse as sp
-from scipy.sparse.linalg import splu
-
 from railcorr.models import build_model
+from railcorr.post.receptance import sleeper_harmonics as harmonics_of
 from railcorr.schema import TrackModel
 
 SPANS = 4  # spans sampled, all in the 10 mm fine zone
@@ -15,22 +13,10 @@ ORDERS = np.arange(7, 18)  # sleeper-passing orders of the 20-80 mm band at 140 
 def sleeper_harmonics(seat: str) -> tuple[np.ndarray, float]:
     """Amplitudes (m/N) of orders 7-17 of the static railhead receptance along the rail, and its mean.
 
-    The vertical deflection under a unit vertical load at the railhead, both
-    at x, for x over SPANS spans of the fine zone every 5 mm; a Hann window
-    over the whole record keeps the slow trend of the finite track out of the
-    sleeper harmonics (bins SPANS * n).
+    Over SPANS spans of the fine zone every 5 mm (railcorr.post.receptance).
     """
-    m = build_model(TrackModel(span_count=20, seat=seat, longitudinal="type-I"))
-    sleepers = np.array(m.info["sleepers_m"])
-    first = sleepers[sleepers >= m.fine_zone_m[0] + 1e-9].min()
-    n = SPANS * 120
-    xs = first + 0.6 / 120 * np.arange(n)
-    d = m.displacement_operator(xs, "z", "head_top")
-    sol = splu(sp.csc_matrix(m.K)).solve(np.asarray(d.T.todense()))
-    rec = np.einsum("ij,ji->i", np.asarray(d.todense()), sol)
-    w = np.hanning(n)
-    amp = 2 * np.abs(np.fft.rfft((rec - rec.mean()) * w)) / w.sum()
-    return amp[SPANS * ORDERS], float(rec.mean())
+    h = harmonics_of(build_model(TrackModel(span_count=20, seat=seat, longitudinal="type-I")), spans=SPANS, orders=ORDERS)
+    return h.amplitude_m_per_n, h.mean_m_per_n
 
 
 @pytest.fixture(scope="module")
