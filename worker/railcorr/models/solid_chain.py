@@ -33,7 +33,7 @@ import scipy.sparse as sp
 
 from ..fe.model import FAMILY_NAMES
 from ..fe.sections import load_profile
-from ..fe.solid_mesh import SectionQuadMesh, SolidMesh, polygon_quads
+from ..fe.solid_mesh import SectionQuadMesh, SolidMesh, extrude, polygon_quads
 from ..solvers import cms
 
 _DIRS = {"x": 0, "y": 1, "z": 2}
@@ -144,6 +144,29 @@ class Piece:
                 mat = mat + sp.coo_matrix((v, (r, c)), shape=(n, n)).tocsr()
             out[which] = mat
         return out
+
+
+def rail_piece(spec, section: SectionQuadMesh, x_m: np.ndarray, rows_y_m: np.ndarray):
+    """The solid rail of one component, extruded through the stations ``x_m`` (m).
+
+    Returns ``(mesh, rail_K, rail_M, piece, foot, row_nodes)``: the rail's stiffness and mass
+    (doubled on a half section, so that the symmetric half stands for the whole rail), its
+    :class:`Piece` (on a half section with the symmetry plane's lateral dofs fixed), the section
+    nodes on the foot bottom (z = 0) and, per spring row across the foot (``rows_y_m``, m; only
+    y > 0 on a half section), the foot node nearest it. ``spec`` is a TrackModel or RigModel.
+    """
+    half = spec.solid_half_section
+    mesh = extrude(section, x_m)
+    rail_K, rail_M = mesh.assemble(spec.young_modulus_pa, spec.poisson_ratio, spec.density_kg_per_m3)
+    scale = 2.0 if half else 1.0
+    piece = Piece(mesh, section, half)
+    yz = section.nodes_yz_m
+    foot = np.flatnonzero(np.abs(yz[:, 1]) < 1e-9)
+    rows_y = rows_y_m[rows_y_m > 0] if half else rows_y_m
+    row_nodes = np.array([foot[np.argmin(np.abs(yz[foot, 0] - y))] for y in rows_y])
+    if half:
+        piece.fixed.update((3 * np.flatnonzero(np.abs(mesh.nodes_xyz_m[:, 1]) < 1e-9) + 1).tolist())
+    return mesh, scale * rail_K, scale * rail_M, piece, foot, row_nodes
 
 
 def rail_family_operators(piece: Piece, rail_M: sp.spmatrix, free: np.ndarray, extra_mass: sp.spmatrix | None) -> dict:

@@ -38,12 +38,11 @@ import scipy.sparse as sp
 
 from ..fe.assembly import RIGID_PENALTY_N_PER_M, Material, Structure
 from ..fe.sections import IPE200, i_beam_section
-from ..fe.solid_mesh import extrude
 from ..schema import RigModel
 from ..solvers import cms
 from .common import add_rail
 from .rig import BEAM_ELEMENT_LENGTH_M, BEAM_SUPPORT_N_PER_M, STYROFOAM_INSET_M, constraint_values, layout
-from .solid_chain import Piece, SolidChainModel, finish_component, section_mesh, stations
+from .solid_chain import SolidChainModel, finish_component, rail_piece, section_mesh, stations
 
 #: Half-length of the rig's fastening pattern along x, m: 1/5 of the track's
 #: 0.07 m column spacing (assumption, see the module docstring).
@@ -74,18 +73,9 @@ def build_bay(spec: RigModel, section, x0_m: float, x1_m: float, supports_m, val
     cols_all = [c + np.array([-a, 0.0, a]) for c in supports_m]
     required = np.concatenate(cols_all) if cols_all else np.zeros(0)
     x = stations(x0_m, x1_m, required, spec.solid_station_spacing_m)
-    mesh = extrude(section, x)
-    rail_K, rail_M = mesh.assemble(spec.young_modulus_pa, spec.poisson_ratio, spec.density_kg_per_m3)
-    scale = 2.0 if half else 1.0
-    rail_K, rail_M = scale * rail_K, scale * rail_M
-    piece = Piece(mesh, section, half)
+    mesh, rail_K, rail_M, piece, foot, row_nodes = rail_piece(spec, section, x, RIG_ROW_Y_M)
     ns = len(section.nodes_yz_m)
     yz = section.nodes_yz_m
-    foot = np.flatnonzero(np.abs(yz[:, 1]) < 1e-9)
-    rows_y = RIG_ROW_Y_M[RIG_ROW_Y_M > 0] if half else RIG_ROW_Y_M
-    row_nodes = np.array([foot[np.argmin(np.abs(yz[foot, 0] - y))] for y in rows_y])
-    if half:
-        piece.fixed.update((3 * np.flatnonzero(np.abs(mesh.nodes_xyz_m[:, 1]) < 1e-9) + 1).tolist())
 
     # The I-beam piece (beam fidelity's element), its centroid half its depth below the rail foot.
     half_depth = 0.5 * IPE200["depth_m"]

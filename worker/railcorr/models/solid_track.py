@@ -51,8 +51,7 @@ import numpy as np
 from ..schema import TrackModel
 from ..solvers import cms
 from ..track_layout import layout
-from .solid_chain import Piece, SolidChainModel, finish_component, section_mesh, stations
-from ..fe.solid_mesh import extrude
+from .solid_chain import SolidChainModel, finish_component, rail_piece, section_mesh, stations
 
 #: Fastening pattern (shared with beam fidelity).
 COLUMN_SPACING_M = 0.07
@@ -81,19 +80,10 @@ def build_piece(spec: TrackModel, section, x0_m: float, x1_m: float, seat_m: flo
     cols = seat_m + np.array([-COLUMN_SPACING_M, 0.0, COLUMN_SPACING_M])
     cols = cols[(cols >= x0_m - 1e-9) & (cols <= x1_m + 1e-9)]
     x = stations(x0_m, x1_m, cols, spec.solid_station_spacing_m)
-    mesh = extrude(section, x)
-    rail_K, rail_M = mesh.assemble(spec.young_modulus_pa, spec.poisson_ratio, spec.density_kg_per_m3)
-    scale = 2.0 if half else 1.0
-    rail_K, rail_M = scale * rail_K, scale * rail_M
-    piece = Piece(mesh, section, half)
+    mesh, rail_K, rail_M, piece, foot, row_nodes = rail_piece(spec, section, x, ROW_Y_M)
     ns = len(section.nodes_yz_m)
     yz = section.nodes_yz_m
-    foot = np.flatnonzero(np.abs(yz[:, 1]) < 1e-9)
-    rows_y = ROW_Y_M[ROW_Y_M > 0] if half else ROW_Y_M
-    row_nodes = np.array([foot[np.argmin(np.abs(yz[foot, 0] - y))] for y in rows_y])
     centre = foot[np.argmin(np.abs(yz[foot, 0]))]
-    if half:
-        piece.fixed.update((3 * np.flatnonzero(np.abs(mesh.nodes_xyz_m[:, 1]) < 1e-9) + 1).tolist())
     kcol = [int(np.argmin(np.abs(x - c))) for c in cols]
     # Per-fastening value over the 12 points; on the doubled half section each
     # of its 6 points stands for itself and its mirror image.
