@@ -13,6 +13,7 @@ import concurrent.futures
 import os
 import shutil
 import subprocess
+import time
 from pathlib import Path
 
 import pytest
@@ -72,7 +73,13 @@ def test_csp_lets_plotly_draw_and_export_png(tmp_path):
                 page.on("pageerror", lambda exc: errors.append(str(exc)))
                 page.on("console", lambda msg: errors.append(msg.text) if msg.type == "error" else None)
                 page.goto(base + "/")
-                page.wait_for_function("window.done === true", timeout=30_000)
+                # Polled with evaluate: wait_for_function's predicate is itself an eval in the page,
+                # which this very CSP refuses (no 'unsafe-eval'), so it would fail whenever the
+                # page is not done by the first check.
+                deadline = time.monotonic() + 30
+                while not page.evaluate("window.done === true"):
+                    assert time.monotonic() < deadline, ("the probe did not finish", errors)
+                    page.wait_for_timeout(100)
                 png, svg = page.evaluate("window.png"), page.evaluate("window.svg")
                 violations = page.evaluate("window.violations")
                 inline = page.evaluate("window.inlineRan === true")
