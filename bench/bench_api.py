@@ -99,7 +99,7 @@ def wait(predicate, timeout_s: float, what: str):
 class Deployment:
     """One throw-away deployment of the service for a benchmark: data folder, environment, token.
 
-    ``procs`` are the processes the benchmark starts (each in its own session);
+    ``procs`` are the processes :meth:`start` starts (each in its own session);
     :func:`deployment` stops them, drops the PostgreSQL database and the Redis
     database it used, and removes the data folder.
     """
@@ -107,6 +107,19 @@ class Deployment:
     def __init__(self, tmp: Path, env: dict[str, str], token: str):
         self.tmp, self.env, self.token = tmp, env, token
         self.procs: list[subprocess.Popen] = []
+
+    def start(self, log_name: str) -> str:
+        """Start the API (uvicorn, on a free port) and one Celery worker; returns the base URL."""
+        port = free_port()
+        log = open(self.tmp / log_name, "ab")
+        self.procs.append(subprocess.Popen([str(BIN / "uvicorn"), "railcorr_api.api:app", "--port", str(port),
+                                            "--log-level", "warning"], env=self.env, stdout=log, stderr=log,
+                                           start_new_session=True))
+        self.procs.append(subprocess.Popen([sys.executable, "-m", "celery", "-A", "railcorr_worker.app", "worker",
+                                            "--pool=prefork", "--concurrency=1", "-Q", self.env["RAILCORR_QUEUE_NAME"],
+                                            "--loglevel=WARNING"], env=self.env, stdout=log, stderr=log,
+                                           start_new_session=True))
+        return f"http://127.0.0.1:{port}"
 
 
 @contextlib.contextmanager
@@ -154,17 +167,10 @@ def deployment(backend: str, prefix: str, redis_db: int):
 
 def bench(backend: str) -> dict:
     with deployment(backend, "bench", 14) as d:
-        tmp, env, token, procs = d.tmp, d.env, d.token, d.procs
+        env, token = d.env, d.token
         fill = subprocess.run([sys.executable, "-c", FILL, str(RUNS)], env=env, check=True, capture_output=True, text=True)
         fill_s = float(fill.stdout.strip())
-        port = free_port()
-        log = open(tmp / "bench.log", "ab")
-        procs.append(subprocess.Popen([str(BIN / "uvicorn"), "railcorr_api.api:app", "--port", str(port),
-                                       "--log-level", "warning"], env=env, stdout=log, stderr=log, start_new_session=True))
-        procs.append(subprocess.Popen([sys.executable, "-m", "celery", "-A", "railcorr_worker.app", "worker",
-                                       "--pool=prefork", "--concurrency=1", "-Q", env["RAILCORR_QUEUE_NAME"],
-                                       "--loglevel=WARNING"], env=env, stdout=log, stderr=log, start_new_session=True))
-        base = f"http://127.0.0.1:{port}"
+        base = d.start("bench.log")
         c = httpx.Client(base_url=base, headers={"Authorization": f"Bearer {token}"}, timeout=120)
         wait(lambda: _ok(c), 60, "API")
         hammer = c.post("/api/runs", json={"spec": HAMMER, "fresh": True}).json()["id"]

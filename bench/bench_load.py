@@ -42,7 +42,7 @@ import httpx
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import Report, ratio  # noqa: E402
-from bench_api import FILL, _pg_up, deployment, free_port, wait  # noqa: E402
+from bench_api import FILL, _pg_up, deployment, wait  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 BIN = Path(sys.executable).parent
@@ -115,16 +115,9 @@ async def load(base: str, token: str, run_ids: list[str], done_id: str, item: st
 
 def bench(backend: str) -> dict:
     with deployment(backend, "load", 15) as d:
-        tmp, env, token, procs = d.tmp, d.env, d.token, d.procs
+        env, token = d.env, d.token
         subprocess.run([sys.executable, "-c", FILL, str(ARCHIVE_RUNS)], env=env, check=True, capture_output=True, text=True)
-        port = free_port()
-        log = open(tmp / "load.log", "ab")
-        procs.append(subprocess.Popen([str(BIN / "uvicorn"), "railcorr_api.api:app", "--port", str(port),
-                                       "--log-level", "warning"], env=env, stdout=log, stderr=log, start_new_session=True))
-        procs.append(subprocess.Popen([sys.executable, "-m", "celery", "-A", "railcorr_worker.app", "worker",
-                                       "--pool=prefork", "--concurrency=1", "-Q", env["RAILCORR_QUEUE_NAME"],
-                                       "--loglevel=WARNING"], env=env, stdout=log, stderr=log, start_new_session=True))
-        base = f"http://127.0.0.1:{port}"
+        base = d.start("load.log")
         with httpx.Client(base_url=base, headers={"Authorization": f"Bearer {token}"}, timeout=120) as c:
             wait(lambda: _ok(c), 90, "API and worker")
             done_id = c.post("/api/runs", json={"spec": SMALL_MODAL, "fresh": True}).json()["id"]
