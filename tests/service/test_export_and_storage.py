@@ -14,7 +14,7 @@ from sqlalchemy import func, select
 
 from railcorr.results import ResultItem, StudyResult
 from railcorr.schema import parse_study
-from railcorr_api import db, export, service
+from railcorr_api import export, service
 from railcorr_api.models import ResultArrayRow, ResultItemRow, Run
 from railcorr_api.security import create_token, ensure_team_user
 
@@ -118,15 +118,6 @@ def test_npy_bytes_never_need_pickle():
     # An object array cannot be written without pickle at all.
     with pytest.raises(ValueError):
         service.array_to_npy(np.array([{"a": 1}], dtype=object))
-
-
-@pytest.fixture()
-def session(tmp_path):
-    url = f"sqlite:///{tmp_path / 'archive.db'}"
-    db.migrate(url)
-    with db.session_scope(url) as s:
-        yield s
-    db.dispose(url)
 
 
 def _running_run(session) -> Run:
