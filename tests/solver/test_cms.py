@@ -149,3 +149,52 @@ def test_residual_flexibility_completes_the_static_crown_flexibility(pieces, ful
     for without, with_residual in errors.values():
         assert with_residual < 1e-8, errors
         assert without > 1e3 * with_residual, errors
+
+
+def _static_crown_z(reduced, station_rows):
+    """Static vertical crown flexibility (m/N) of a reduced chain at the chain's crown output rows."""
+    chain = cms.assemble_chain(reduced)
+    o = chain.outputs
+    kept = np.einsum("ij,ji->i", o, np.linalg.solve(chain.K, o.T))
+    residual = np.concatenate([np.diag(p["output_residual"]) for p in reduced])
+    return (kept + residual)[station_rows]
+
+
+def test_cut_static_shapes_remove_the_dip_at_the_cuts(pieces):
+    """A wheel load standing on or beside a CMS cut finds the unreduced solid's static flexibility."""
+    import scipy.sparse as sp
+    import scipy.sparse.linalg as spla
+
+    from railcorr.models.solid_track import CUT_LOAD_ZONE_M, near_cut_crown_loads
+
+    K, _, _, index = cms.assemble_full(pieces)
+    rows = []
+    for comp, idx in zip(pieces, index):
+        coo = sp.coo_matrix(comp.outputs)
+        rows.append(sp.csr_matrix((coo.data, (coo.row, idx[coo.col])), shape=(coo.shape[0], K.shape[0])))
+    R = sp.vstack(rows).tocsc()
+    exact = np.asarray(R.T.multiply(spla.splu(sp.csc_matrix(K)).solve(R.T.toarray())).sum(axis=0)).ravel()
+    # crown z rows of the stations within 40 mm of either cut (the cut
+    # station appears twice in the stacked outputs: once per piece)
+    xs = np.concatenate([np.unique(c_.dof_x_m[~np.isnan(c_.dof_x_m)]) for c_ in pieces])
+    near = np.flatnonzero(np.min(np.abs(xs[:, None] - np.array(BOUNDS_M[1:3])[None, :]), axis=1) <= 0.04 + 1e-9)
+    z = 3 * near + 2
+    mid = pieces[1]
+    mid.cut_loads = near_cut_crown_loads(mid, np.unique(mid.dof_x_m[~np.isnan(mid.dof_x_m)]), CUT_LOAD_ZONE_M)
+    errors = {}
+    for with_loads in (False, True):
+        inner = cms.craig_bampton(mid, CUTOFF_HZ, interface=cms.characteristic_modes(40, cut_loads=with_loads), slab_m=SLAB_M)
+        psi = inner["psi_right"]
+        reduced = [cms.craig_bampton(pieces[0], CUTOFF_HZ, interface=(None, psi)), inner,
+                   cms.craig_bampton(pieces[2], CUTOFF_HZ, interface=(psi, None))]
+        got = _static_crown_z(reduced, z)
+        # Ritz: a reduced basis is stiffer, so flexibilities are lower bounds.
+        assert np.all(got <= exact[z] * (1 + 1e-9))
+        errors[with_loads] = np.max((exact[z] - got) / exact[z])
+    # 40 characteristic modes alone miss the load's local field at the cut
+    # (measured 3.4 % on this 20 mm mesh); with the static shapes of the
+    # crown loads within 20 mm the cut is as flexible as the unreduced solid
+    # to 0.05 % (measured 0.003 %; the rest is the one-span Guyan choice of
+    # the shapes, not the exact chain's).
+    assert errors[False] > 0.02, errors
+    assert errors[True] < 5e-4, errors

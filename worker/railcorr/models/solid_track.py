@@ -47,6 +47,7 @@ from __future__ import annotations
 from typing import Callable
 
 import numpy as np
+import scipy.sparse as sp
 
 from ..schema import TrackModel
 from ..solvers import cms
@@ -62,6 +63,12 @@ BALLAST_LEVER_M = 0.1
 #: of a 4 kHz band on the test piece (tests/solver/test_cms.py), and the span
 #: is only two rail heights either side of its seat, so it saves little.
 SLAB_M = None
+#: Crown loads within this distance of a cut (m; at least one station
+#: spacing) join its basis as static shapes (cms.characteristic_modes,
+#: cut_loads): the reach of the local field that the characteristic modes
+#: miss. Measured on the 10 mm mesh (docs/solid.md): 10 mm leaves a dip at
+#: +-20 mm, 30 mm changes the static crown flexibility by < 1e-4 over 20 mm.
+CUT_LOAD_ZONE_M = 0.02
 SLEEPER_WIDTH_M = 0.25
 SLEEPER_DEPTH_M = 0.2
 
@@ -120,36 +127,34 @@ def build_piece(spec: TrackModel, section, x0_m: float, x1_m: float, seat_m: flo
     return finish_component(piece, rail_K, rail_M, first, last, extra_mass_dofs=sl)
 
 
-def crown_cut_positions(comp) -> list[int]:
-    """Positions of the railhead crown node's free dofs in the left cut's boundary list (the right's are the same).
+def near_cut_crown_loads(comp, station_x_m: np.ndarray, zone_m: float) -> tuple:
+    """Unit crown loads (x, y, z where free) at the stations within ``zone_m`` of each cut: ``(F_left, F_right)``.
 
-    Read from the component's crown output rows (station 0: rows 0-2, each
-    a unit entry at the crown dof's free index).
+    Columns of the component's crown output rows (:func:`~.solid_chain.crown_output_rows`),
+    which are unit entries at the crown node's free dofs; a side without a
+    cut gets None. The wheel's loads act there (vertical and longitudinal).
     """
-    out = comp.outputs.tocsr() if hasattr(comp.outputs, "tocsr") else comp.outputs
-    left = np.asarray(comp.left, int)
-    right = np.asarray(comp.right, int)
-    nst = out.shape[0] // 3
-    pos_l, pos_r = [], []
-    for c in range(3):
-        for row, side, pos in ((c, left, pos_l), (3 * (nst - 1) + c, right, pos_r)):
-            cols = out[row].indices
-            if cols.size:
-                hit = np.flatnonzero(side == cols[0])
-                if hit.size:
-                    pos.append(int(hit[0]))
-    if pos_l != pos_r:
-        raise RuntimeError("the crown node's place differs between the two cuts of the span")
-    return pos_l
+    R = sp.csr_matrix(comp.outputs)
+    xs = np.asarray(station_x_m, float)
+    out = []
+    for has_cut, near in ((len(comp.left) > 0, xs - xs[0] <= zone_m + 1e-9), (len(comp.right) > 0, xs[-1] - xs <= zone_m + 1e-9)):
+        if not has_cut:
+            out.append(None)
+            continue
+        rows = [3 * k + c for k in np.flatnonzero(near) for c in range(3) if R[3 * k + c].nnz]
+        out.append(R[rows].T.tocsc())
+    return tuple(out)
 
 
 def _key(spec: TrackModel, role: str, x0: float, x1: float, seat: float) -> dict:
     d = spec.model_dump(mode="json")
     for k in ("span_count", "element_length_m", "coarse_element_length_m", "rigid_column_stiffness_n_per_m", "loss_factor"):
         d.pop(k, None)
-    # cb_format 3: the pieces carry their crown residual flexibility
-    # (output_residual) and the cut basis holds the crown node's dofs
-    d.update(role=role, piece_length_m=round(x1 - x0, 12), seat_from_start_m=round(seat - x0, 12), cb_format=3)
+    # cb_format 4: the pieces carry their crown residual flexibility
+    # (output_residual) and the cut basis holds the static shapes of the
+    # crown loads within CUT_LOAD_ZONE_M of the cut
+    d.update(role=role, piece_length_m=round(x1 - x0, 12), seat_from_start_m=round(seat - x0, 12), cb_format=5,
+             cut_load_zone_m=CUT_LOAD_ZONE_M)
     return d
 
 
@@ -182,6 +187,7 @@ def build_solid_track(spec: TrackModel, progress: Callable[[float, str], None] |
 
         def compute():
             comp, xs = build_piece(spec, get_section(), x0, x1, seat, left, right)
+            comp.cut_loads = near_cut_crown_loads(comp, xs, max(CUT_LOAD_ZONE_M, spec.solid_station_spacing_m))
             out = cms.craig_bampton(comp, spec.solid_fixed_interface_hz, interface=interface(left, right, comp), slab_m=SLAB_M)
             out["stations_from_start_m"] = xs - x0
             return out
@@ -193,7 +199,7 @@ def build_solid_track(spec: TrackModel, progress: Callable[[float, str], None] |
     # The interior span chooses the cut basis (characteristic constraint
     # modes of the cut between two interior spans); the end pieces reuse it.
     span = reduced("interior", mid, lambda left, right, comp: cms.characteristic_modes(
-        spec.solid_interface_modes, extra_dofs=crown_cut_positions(comp)))
+        spec.solid_interface_modes, cut_loads=True))
     psi = span["psi_right"]
     report(0.5, "span reduction")
     given = lambda left, right, comp: (psi if left else None, psi if right else None)  # noqa: E731

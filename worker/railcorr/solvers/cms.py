@@ -57,6 +57,11 @@ class Component:
     (x 2 / omega^2) counted in that family. ``left_rigid`` /
     ``right_rigid`` (nb_side, k): rigid-body motions of each cut, which the
     interface basis of :func:`characteristic_modes` then contains exactly.
+    ``cut_loads``: a pair ``(F_left, F_right)`` of load patterns (n, q),
+    unit loads on the component's dofs near its left / right cut (a wheel
+    standing on or beside a cut): :func:`craig_bampton` condenses them onto
+    that cut, and :func:`characteristic_modes` adds the cut's static
+    response to them to the interface basis.
     """
 
     K: sp.spmatrix
@@ -69,6 +74,7 @@ class Component:
     left_rigid: np.ndarray | None = None
     right_rigid: np.ndarray | None = None
     dof_x_m: np.ndarray | None = None
+    cut_loads: tuple | None = None
 
     @property
     def n(self) -> int:
@@ -132,10 +138,11 @@ def craig_bampton(
         # Guyan boundary blocks of each side (only the diagonal blocks are
         # needed): of the whole component, or of the slab of interior dofs
         # within slab_m of that cut, clamped beyond (a cheaper basis choice).
-        blocks = []
-        for sl in (slice(0, nl), slice(nl, nl + nr)):
+        blocks, loads = [], []
+        for side, sl in enumerate((slice(0, nl), slice(nl, nl + nr))):
             if sl.stop == sl.start:
                 blocks += [None, None]
+                loads.append(None)
                 continue
             bs = b[sl]
             if use_slab:
@@ -148,6 +155,7 @@ def craig_bampton(
                 Msi = M[si][:, si]
                 kb, mb = K[bs][:, si], M[bs][:, si]
             else:
+                si = i
                 pc = phic[:, sl]
                 Msi = Mii
                 kb, mb = K[bs][:, i], M[bs][:, i]
@@ -155,7 +163,16 @@ def craig_bampton(
             mg = M[bs][:, bs].toarray() + mb @ pc
             mg = mg + mg.T - M[bs][:, bs].toarray() + pc.T @ (Msi @ pc)
             blocks += [_sym(kg), _sym(mg)]
-        psi_l, psi_r = interface(*blocks, rigid_ll=comp.left_rigid, rigid_rr=comp.right_rigid)
+            F = comp.cut_loads[side] if comp.cut_loads is not None else None
+            if F is None or F.shape[1] == 0:
+                loads.append(None)
+            else:
+                # Guyan condensation onto this cut: f_b = F_b + Phi_c^T F_i
+                # (the interior load's work on the cut's static shapes).
+                F = sp.csr_matrix(F)
+                loads.append(F[bs].toarray() + pc.T @ F[si].toarray())
+        psi_l, psi_r = interface(*blocks, rigid_ll=comp.left_rigid, rigid_rr=comp.right_rigid,
+                                 loads_ll=loads[0], loads_rr=loads[1])
     elif interface is None:
         psi_l, psi_r = None, None
     else:
@@ -271,7 +288,7 @@ def _m_orthonormal(V: np.ndarray, M: np.ndarray) -> np.ndarray:
     return np.linalg.solve(L, V.T).T
 
 
-def characteristic_modes(count: int, extra_dofs=None) -> Callable:
+def characteristic_modes(count: int, cut_loads: bool = False, rank_tol: float = 1e-4) -> Callable:
     """An ``interface`` chooser for :func:`craig_bampton`: ``count`` characteristic constraint modes.
 
     For a piece of a chain of identical pieces the cut joins this piece's
@@ -280,22 +297,29 @@ def characteristic_modes(count: int, extra_dofs=None) -> Callable:
     (Castanier, Tan & Pierre 2001) serve both sides. A piece with one cut
     uses that side alone.
 
-    ``extra_dofs``: positions in the cut's boundary dofs (the same on both
-    sides) whose unit motions join the basis after the ``count`` modes (the
-    whole basis then M-orthonormal): the railhead crown node of the cut, so
-    that a wheel load standing on the cut finds its local static field there
-    instead of only what the smooth characteristic modes can carry.
+    ``cut_loads``: also add the cut's static response to the component's
+    ``cut_loads`` (condensed by :func:`craig_bampton`): ``u_b = (K_ll +
+    K_rr)^-1 f_b`` for the loads beside the cut on either piece. These are
+    load-dependent Ritz vectors (Wilson, Yuan & Dickens, Earthq. Eng.
+    Struct. Dyn. 10, 1982) of the cut: the smooth characteristic modes cannot
+    carry the local field of a wheel load standing on or beside the cut,
+    so without them the static crown flexibility dips at every cut. Their
+    part outside the characteristic modes is added, direction by direction,
+    while it holds more than ``rank_tol`` of a load's strain energy
+    (:func:`static_shapes`; the same load seen from both sides, and
+    combinations the modes hold already, add nothing); the whole basis is
+    then M-orthonormal.
     """
 
-    def choose(k_ll, m_ll, k_rr, m_rr, rigid_ll=None, rigid_rr=None):
+    def choose(k_ll, m_ll, k_rr, m_rr, rigid_ll=None, rigid_rr=None, loads_ll=None, loads_rr=None):
         psi_l, psi_r = _choose(k_ll, m_ll, k_rr, m_rr, rigid_ll, rigid_rr)
-        if not extra_dofs:
+        f = [a for a in (loads_ll, loads_rr) if a is not None and a.size]
+        if not cut_loads or not f:
             return psi_l, psi_r
+        kc = _sym(sum(k for k in (k_ll, k_rr) if k is not None))
         mc = _sym(sum(mm for mm in (m_ll, m_rr) if mm is not None))
         psi = psi_l if psi_l is not None else psi_r
-        unit = np.zeros((psi.shape[0], len(extra_dofs)))
-        unit[np.asarray(extra_dofs, int), np.arange(len(extra_dofs))] = 1.0
-        psi = _m_orthonormal(np.hstack([psi, unit]), mc)
+        psi = np.hstack([psi, static_shapes(kc, mc, psi, np.hstack(f), rank_tol)])
         return (psi if k_ll is not None else None), (psi if k_rr is not None else None)
 
     def _choose(k_ll, m_ll, k_rr, m_rr, rigid_ll=None, rigid_rr=None):
@@ -325,6 +349,31 @@ def characteristic_modes(count: int, extra_dofs=None) -> Callable:
         return (psi if k_ll is not None else None), (psi if k_rr is not None else None)
 
     return choose
+
+
+def static_shapes(kc: np.ndarray, mc: np.ndarray, psi: np.ndarray, loads: np.ndarray, rank_tol: float = 1e-4) -> np.ndarray:
+    """The new directions of the cut's static shapes ``kc^-1 loads`` beyond the M-orthonormal basis ``psi``.
+
+    The measure is the shapes' strain energy, which is what a static load
+    feels (the local field under a point load holds little mass, so its M-norm
+    says little): each shape scaled to unit energy ``f^T kc^-1 f``, its part
+    K-orthogonal to ``psi`` is what the basis misses of that load's
+    flexibility. Directions of those remainders whose energy (an eigenvalue of
+    their K-Gram matrix) exceeds ``rank_tol`` are kept, largest first, and
+    returned M-orthonormal and M-orthogonal to ``psi`` (nb, q).
+    """
+    shapes = sla.cho_solve(sla.cho_factor(kc), loads)
+    shapes = shapes / np.sqrt(np.einsum("ij,ij->j", shapes, kc @ shapes))
+    kp = kc @ psi
+    rest = shapes - psi @ np.linalg.solve(_sym(psi.T @ kp), kp.T @ shapes)
+    vals, vecs = np.linalg.eigh(_sym(rest.T @ kc @ rest))
+    keep = np.flatnonzero(vals > rank_tol)[::-1]
+    if keep.size == 0:
+        return np.zeros((psi.shape[0], 0))
+    new = rest @ vecs[:, keep]
+    for _ in range(2):  # M-orthogonal to psi (twice, for round-off)
+        new = new - psi @ (psi.T @ (mc @ new))
+    return _m_orthonormal(new, mc)
 
 
 def interface_modes(left_piece: dict | None, right_piece: dict | None, count: int) -> np.ndarray:
