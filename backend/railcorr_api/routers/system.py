@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-from pathlib import Path
 from typing import Any
 
 from fastapi import APIRouter
@@ -43,15 +42,10 @@ def schema_study() -> dict[str, Any]:
 
 
 def _presets() -> dict:
-    import railcorr
+    # The models layer holds the presets; railcorr.models loads no FE code
+    # on import (lazy attributes), so the API process stays solver-free.
+    from railcorr.models.presets import PRESETS
 
-    # railcorr.models.presets is the presets' home once the solver package has
-    # it; looked for as a file first, since a failed import would still load
-    # railcorr.models (and with it FE code the API process must not import).
-    if (Path(railcorr.__file__).parent / "models" / "presets.py").is_file():
-        from railcorr.models.presets import PRESETS
-    else:
-        from railcorr.cli import PRESETS
     return PRESETS
 
 
