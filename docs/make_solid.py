@@ -1,7 +1,9 @@
 """Figures and numbers of docs/solid.md: the "rigid" foot column of a solid 54E1 rail seat.
 
 Run: ``.venv/bin/python docs/make_solid.py`` (about 5 min on 2 cores);
-``--rig`` instead prints the free rig-rail modes, solid against beam (about 5 min).
+``--rig`` instead prints the free rig-rail modes, solid against beam (about 5 min);
+``--studies [--only track|rig] [--force] [--out PATH]`` runs the beam-vs-solid
+studies into ``solid_studies.json`` (or PATH), ``--tables [--out PATH]`` prints their tables.
 Writes docs/img/solid_*.png and prints the table of docs/solid.md.
 """
 
@@ -156,16 +158,20 @@ def _run(spec: dict):
     return res, time.perf_counter() - t
 
 
-def studies(out_path: Path = Path(__file__).parent / "solid_studies.json"):
+def studies(out_path: Path = Path(__file__).parent / "solid_studies.json", only: str | None = None, force: bool = False):
     """Beam vs solid: track modal (types I, II, 100 MN/m) and rig hammer x (types 1-5).
 
     Writes the numbers of the docs/solid.md tables to ``solid_studies.json``
     (longitudinal-family modes of the track below 2.5 kHz; driving-point
     peaks of the rig's x hammer test to 10 kHz with their families).
+    Cases already in the file are skipped unless ``force``; ``only``
+    ("track" or "rig") runs one part.
     """
     import json
 
     rows = json.loads(out_path.read_text()) if out_path.exists() else {}
+    if force:
+        rows = {k: v for k, v in rows.items() if only is not None and not k.startswith(only)}
     track_cases = {
         "type-I": "type-I",
         "type-II": "type-II",
@@ -173,7 +179,7 @@ def studies(out_path: Path = Path(__file__).parent / "solid_studies.json"):
         "degraded": "degraded",
         "type-III": "type-III",
     }
-    for label, lon in track_cases.items():
+    for label, lon in track_cases.items() if only in (None, "track") else ():
         for fid in ("beam", "solid"):
             key = f"track {label} {fid}"
             if key in rows:
@@ -188,7 +194,7 @@ def studies(out_path: Path = Path(__file__).parent / "solid_studies.json"):
             )
             out_path.write_text(json.dumps(rows, indent=1))
             print(key, rows[key]["wall_s"], rows[key]["longitudinal_hz"][:12], flush=True)
-    for c in (1, 2, 3, 4, 5):
+    for c in (1, 2, 3, 4, 5) if only in (None, "rig") else ():
         for fid in ("beam", "solid"):
             key = f"rig {c} {fid}"
             if key in rows:
@@ -364,8 +370,10 @@ def tables(path: Path = Path(__file__).parent / "solid_studies.json"):
 if __name__ == "__main__":
     import sys
 
+    # --out PATH: the studies file (default docs/solid_studies.json) for --studies and --tables.
+    out = Path(sys.argv[sys.argv.index("--out") + 1]) if "--out" in sys.argv else Path(__file__).parent / "solid_studies.json"
     if "--tables" in sys.argv:
-        tables()
+        tables(out)
         raise SystemExit(0)
 
     if "--safe" in sys.argv:
@@ -380,6 +388,8 @@ if __name__ == "__main__":
     if "--rig" in sys.argv:
         rig_comparison()
     elif "--studies" in sys.argv:
-        studies()
+        # --only track|rig: one part; --force: recompute that part (or everything) even if in the file.
+        only = sys.argv[sys.argv.index("--only") + 1] if "--only" in sys.argv else None
+        studies(out, only=only, force="--force" in sys.argv)
     else:
         main()

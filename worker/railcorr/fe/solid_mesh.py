@@ -160,3 +160,86 @@ def extrude(section: SectionQuadMesh, x_stations_m, tolerance_m: float = 1.0e-6)
 def box_mesh(length_m: float, width_m: float, height_m: float, nx: int, ny: int, nz: int) -> SolidMesh:
     """Structured hex mesh of the box [0, L] x [0, b] x [0, h] (tests and references)."""
     return extrude(rectangle_quads(width_m, height_m, ny, nz), np.linspace(0.0, length_m, nx + 1))
+
+
+def polygon_moments(points_yz_m) -> np.ndarray:
+    """Area (m^2) and centroidal second moments (m^4) of a simple polygon: ``[A, Iy, Iz]``.
+
+    ``Iy`` about the horizontal centroidal axis (vertical bending), ``Iz``
+    about the vertical one, as in :class:`railcorr.fe.sections.SectionProperties`;
+    exact (Green's theorem on the edges), counter-clockwise or not (A > 0).
+    """
+    p = np.asarray(points_yz_m, float)
+    y, z = p[..., 0], p[..., 1]
+    y1, z1 = np.roll(y, -1, -1), np.roll(z, -1, -1)
+    c = y * z1 - y1 * z
+    a = 0.5 * c.sum(-1)
+    cy = ((y + y1) * c).sum(-1) / (6 * a)
+    cz = ((z + z1) * c).sum(-1) / (6 * a)
+    iy = ((z * z + z * z1 + z1 * z1) * c).sum(-1) / 12 - a * cz**2
+    iz = ((y * y + y * y1 + y1 * y1) * c).sum(-1) / 12 - a * cy**2
+    return np.abs(np.stack([a, iy, iz], -1))
+
+
+def simplify_polygon(points_yz_m, tolerance_m: float, keep=None, moment_rtol: float = 2.0e-3) -> np.ndarray:
+    """Simplify a closed polygon for meshing: drop vertices that matter less than ``tolerance_m``.
+
+    Visvalingam-Whyatt with two guards: vertices are dropped one at a time,
+    the one spanning the smallest triangle with its current neighbours
+    first, as long as (a) every original vertex between those neighbours
+    lies within ``tolerance_m`` (m) of the chord that replaces them (so the
+    outline moves by less than ``tolerance_m``) and (b) the area and both
+    centroidal second moments (:func:`polygon_moments`) stay within
+    ``moment_rtol`` of the original's; a vertex failing either is skipped.
+    ``keep`` (boolean mask or indices) names vertices that must stay.
+    Returns the remaining vertices in their original order (no closing
+    repeat).
+
+    A profile's short fillet chords fix gmsh's node spacing near them;
+    dropping those coarsens a section mesh several times over
+    (tests/solver/test_section_simplify.py).
+    """
+    pts = np.asarray(points_yz_m, float)
+    if len(pts) > 1 and np.allclose(pts[0], pts[-1]):
+        pts = pts[:-1]
+    n = len(pts)
+    alive = np.ones(n, bool)
+    fixed = np.zeros(n, bool)
+    if keep is not None:
+        fixed[np.asarray(keep)] = True
+    ref = polygon_moments(pts)
+    while alive.sum() > 3:
+        idx = np.flatnonzero(alive)
+        prev, nxt = np.roll(idx, 1), np.roll(idx, -1)
+        a, b, c = pts[prev], pts[idx], pts[nxt]
+        tri = 0.5 * np.abs((b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (c[:, 0] - a[:, 0]) * (b[:, 1] - a[:, 1]))
+        removed = False
+        for t in np.argsort(tri, kind="stable"):
+            if fixed[idx[t]]:
+                continue
+            # Original vertices strictly between the neighbours, against the new chord.
+            span = (np.arange(prev[t] + 1, prev[t] + 1 + (nxt[t] - prev[t] - 1) % n)) % n
+            p, d = pts[prev[t]], pts[nxt[t]] - pts[prev[t]]
+            s = np.clip((pts[span] - p) @ d / max(float(d @ d), 1e-300), 0.0, 1.0)
+            if np.max(np.linalg.norm(pts[span] - (p + s[:, None] * d), axis=1)) > tolerance_m:
+                continue
+            trial = alive.copy()
+            trial[idx[t]] = False
+            if np.max(np.abs(polygon_moments(pts[trial]) / ref - 1.0)) > moment_rtol:
+                continue
+            alive = trial
+            removed = True
+            break
+        if not removed:
+            break
+    return pts[alive]
+
+def centre_and_bottom_vertices(points_yz_m, tolerance_m: float = 1.0e-9) -> np.ndarray:
+    """Mask of the vertices a rail section mesh needs: on the foot bottom (z minimum) or the centre line y = 0.
+
+    The foot-bottom vertices carry the constraint rows and the foot corners;
+    the centre-line ones are the symmetry line's ends and the crown point
+    (the railhead output node).
+    """
+    pts = np.asarray(points_yz_m, float)
+    return (np.abs(pts[:, 1] - pts[:, 1].min()) < tolerance_m) | (np.abs(pts[:, 0]) < tolerance_m)

@@ -3,8 +3,11 @@
 Model (paper 2.3, Fig. 5d; SI units):
 
 * rail: hex8 (incompatible modes) on a gmsh quad mesh of the rig rail
-  polygon (``data/rig_rail.json``), full section by default (the hammer
-  tests excite y too), stations at most ``solid_station_spacing_m`` apart;
+  polygon (``data/rig_rail.json``) simplified for meshing
+  (:func:`rig_section_polygon`: fillet vertices that move the outline by
+  less than 0.15 quad edges dropped, area and second moments within
+  0.5 %), full section by default (the hammer tests excite y too),
+  stations at most ``solid_station_spacing_m`` apart;
 * I-beam: the same Timoshenko beam as in beam fidelity
   (:mod:`railcorr.models.rig`: IPE 200 estimate, 20 mm elements, bottom
   flange on stiff supports);
@@ -38,11 +41,12 @@ import scipy.sparse as sp
 
 from ..fe.assembly import RIGID_PENALTY_N_PER_M, Material, Structure
 from ..fe.sections import IPE200, i_beam_section
+from ..fe.solid_mesh import SectionQuadMesh, centre_and_bottom_vertices, polygon_quads, simplify_polygon
 from ..schema import RigModel
 from ..solvers import cms
 from .common import add_rail
 from .rig import BEAM_ELEMENT_LENGTH_M, BEAM_SUPPORT_N_PER_M, STYROFOAM_INSET_M, constraint_values, layout
-from .solid_chain import SolidChainModel, finish_component, rail_piece, section_mesh, stations
+from .solid_chain import SolidChainModel, finish_component, rail_piece, section_polygon, stations
 
 #: Half-length of the rig's fastening pattern along x, m: 1/5 of the track's
 #: 0.07 m column spacing (assumption, see the module docstring).
@@ -52,6 +56,32 @@ RIG_COLUMN_SPACING_M = 0.014
 SLAB_M = 0.064
 #: Rows across the rig foot (1/5 of the track's rows), m.
 RIG_ROW_Y_M = np.array([-0.0525, -0.0175, 0.0175, 0.0525]) / 5.0
+#: Meshing polygon (:func:`rig_section_polygon`): the profile simplified so
+#: that its outline moves by at most this fraction of the quad edge ...
+SECTION_SIMPLIFY_FRACTION = 0.15
+#: ... and its area and second moments by at most this fraction (0.5 %).
+SECTION_MOMENT_RTOL = 5.0e-3
+
+
+def rig_section_polygon(half: bool, edge_m: float) -> np.ndarray:
+    """The polygon the rig section is meshed on (m): the profile with the foot-bottom row vertices, simplified.
+
+    The profile's fillet chords (0.4-1.3 mm) would fix gmsh's node spacing
+    near them at any quad edge (about 300 nodes below 6 mm); the simplified
+    polygon (:func:`railcorr.fe.solid_mesh.simplify_polygon`) keeps every
+    foot-bottom vertex and the centre-line ones (symmetry line ends, crown
+    point) and drops the vertices that move the outline by less than
+    ``SECTION_SIMPLIFY_FRACTION * edge_m`` while area and second moments
+    stay within ``SECTION_MOMENT_RTOL``: at 4 mm, 26 of 34 vertices and 137
+    instead of 297 nodes, A +0.33 %, Iy +0.07 %, Iz +0.16 %.
+    """
+    pts = section_polygon("rig_rail", half, RIG_ROW_Y_M)
+    return simplify_polygon(pts, SECTION_SIMPLIFY_FRACTION * edge_m, centre_and_bottom_vertices(pts), SECTION_MOMENT_RTOL)
+
+
+def rig_section(half: bool, edge_m: float) -> SectionQuadMesh:
+    """gmsh quad mesh of :func:`rig_section_polygon` with quad edge ``edge_m`` (m)."""
+    return polygon_quads(rig_section_polygon(half, edge_m), edge_m)
 
 
 def _beam_point_weights(rx: float, ry: float, rz: float, d: int) -> list[tuple[int, float]]:
@@ -155,7 +185,7 @@ def build_solid_rig(spec: RigModel, progress: Callable[[float, str], None] | Non
 
     def get_section():
         if "s" not in holder:
-            holder["s"] = section_mesh("rig_rail", spec.solid_half_section, spec.solid_section_edge_m, RIG_ROW_Y_M)
+            holder["s"] = rig_section(spec.solid_half_section, spec.solid_section_edge_m)
         return holder["s"]
 
     base = spec.model_dump(mode="json")
@@ -189,7 +219,7 @@ def build_solid_rig(spec: RigModel, progress: Callable[[float, str], None] | Non
             out["stations_from_start_m"] = xs - x0
             return out
 
-        key = dict(base, values=vals_json, bay=list(sig[:1]) + [list(sig[1])] + list(sig[2:]), chooser=psi is None)
+        key = dict(base, values=vals_json, bay=list(sig[:1]) + [list(sig[1])] + list(sig[2:]), chooser=psi is None, section_simplify=[SECTION_SIMPLIFY_FRACTION, SECTION_MOMENT_RTOL])
         reduced[sig] = cached_arrays("solid-rig-cb", key, compute)
         if psi is None:
             psi = reduced[sig]["psi_right"] if j < nbay - 1 else reduced[sig]["psi_left"]
