@@ -76,6 +76,21 @@ def test_solid_vehicle_track_run(cache):
     assert reduced.from_cache
     corr = reduced.reduction.info["indentation_correction"]
     assert corr["local_z"] > 0.0
+    # The creepage diagnosis splits the rail's modal surface motion with the
+    # solid's neutral-axis operator (SolidChainModel, where="axis"), as with
+    # the beam: the reduction holds the axis shapes, the axial part is no
+    # longer zero and the parts still add up (the split is exact, band-pass
+    # linear: shares sum to 1, as tests/vehicle/test_vt_study.py checks for
+    # the beam). Measured on this run: rail_axial 0.36 of the total RMS
+    # (share 0.23) in the solid, 0.82 (share 0.59) in the beam; a bound of
+    # 0.1, well above what a wrong operator's leftovers would give (0 before).
+    assert reduced.reduction.shapes_x_axial is not None
+    assert abs(reduced.reduction.shapes_x_axial).max() > 0.0
+    for summary in (solid, beam):
+        creep = summary["diagnosis"]["creepage_fluctuation"]
+        assert set(creep["share"]) == {"wheel", "rail_axial", "rail_bending_rotation", "rail_residual"}
+        assert sum(creep["share"].values()) == pytest.approx(1.0, abs=1e-4)
+        assert creep["rail_axial_rms"] > 0.1 * creep["total_rms"]
 
 
 def test_indentation_is_measured_and_removed():

@@ -6,7 +6,9 @@ constraint bay, reduces each by Craig-Bampton with interface reduction
 (:mod:`railcorr.solvers.cms`) and joins them into a :class:`SolidChainModel`,
 which the studies use like an :class:`~railcorr.fe.model.FEModel`: ``K``,
 ``M``, ``C`` (in reduced coordinates), ``displacement_operator`` and
-``readout_operator`` on the railhead crown line, ``modal_analysis``.
+``readout_operator`` on the railhead crown line (and the longitudinal
+displacement of the neutral axis, the section's mean u, for the creepage
+diagnosis), ``modal_analysis``.
 
 Units SI: m, kg, N/m, N s/m, Hz. Axes: x along the rail, y lateral, z up
 from the rail foot bottom (solid meshes); the beam presets put z = 0 on the
@@ -251,8 +253,45 @@ def crown_output_rows(piece: Piece, free: np.ndarray) -> tuple[sp.csr_matrix, np
     return R, xs
 
 
+def neutral_axis_output_rows(piece: Piece, rail_M: sp.spmatrix, free: np.ndarray) -> sp.csr_matrix:
+    """Rows (n_stations, n_free) of the section's axial displacement at every station: the neutral axis's u.
+
+    Row k is the lumped-mass-weighted mean of u over the section nodes of
+    station k, ``u_a = sum m_i u_i / sum m_i`` with ``m_i`` the row sums of
+    the consistent mass (:func:`rail_family_operators`). For a homogeneous
+    section the weights are the nodal areas ``int N_i dA`` (every node of a
+    station has the same tributary length), so the mean of a field linear
+    over the section is that field at the FE section's centroid, exactly: a
+    rigid axial translation reads 1, a plane-section bending rotation about
+    any axis through the centroid reads 0. On a half section the mean over
+    the half is the full section's (symmetric motions). Fixed u dofs count
+    with u = 0 (their weight stays in the denominator).
+    """
+    index = -np.ones(piece.n, int)
+    index[free] = np.arange(free.size)
+    lumped = np.asarray(rail_M.sum(axis=1)).ravel()[0::3]
+    ns = len(piece.section.nodes_yz_m)
+    nst = piece.n_rail // (3 * ns)
+    r, c, v = [], [], []
+    for k in range(nst):
+        nodes = piece.station_nodes(k)
+        w = lumped[nodes] / lumped[nodes].sum()
+        cols = index[3 * nodes]
+        ok = cols >= 0
+        r.append(np.full(ok.sum(), k))
+        c.append(cols[ok])
+        v.append(w[ok])
+    return sp.csr_matrix((np.concatenate(v), (np.concatenate(r), np.concatenate(c))), shape=(nst, free.size))
+
+
 def finish_component(piece: Piece, rail_K, rail_M, left_nodes, right_nodes, extra_mass_dofs=None) -> tuple[cms.Component, np.ndarray]:
-    """Eliminate the fixed dofs and wrap as a :class:`~railcorr.solvers.cms.Component`; also station x."""
+    """Eliminate the fixed dofs and wrap as a :class:`~railcorr.solvers.cms.Component`; also station x.
+
+    The component's ``outputs`` (4 * n_stations rows): the crown rows of
+    :func:`crown_output_rows` (row ``3 k + c``: station k, direction c),
+    then the neutral-axis rows of :func:`neutral_axis_output_rows` (row
+    ``3 n_stations + k``).
+    """
     mats = piece.matrices(rail_K, rail_M)
     fixed = np.array(sorted(piece.fixed), int)
     keep = np.ones(piece.n, bool)
@@ -280,6 +319,7 @@ def finish_component(piece: Piece, rail_K, rail_M, left_nodes, right_nodes, extr
         extra_mass = (P @ M @ P).tocsr()
     fam = rail_family_operators(piece, rail_M, free, extra_mass)
     R, xs = crown_output_rows(piece, free)
+    R = sp.vstack([R, neutral_axis_output_rows(piece, rail_M, free)]).tocsr()
 
     def rigid(nodes_and_extra):
         # Rigid-body motions of a cut (translations, rotations about the
@@ -338,7 +378,10 @@ class SolidChainModel:
 
     ``K``, ``M``, ``C`` (csr, reduced coordinates), ``loss_factor``,
     ``positions_m``, ``info``. Responses are read on the railhead crown line
-    (``where="head_top"``) at any x, linearly interpolated between stations.
+    (``where="head_top"``) at any x, linearly interpolated between stations,
+    and the longitudinal one also on the neutral axis (``where="axis"``,
+    direction x: the section's mean axial displacement,
+    :func:`neutral_axis_output_rows`), where the pieces carry those rows.
     """
 
     def __init__(self, name, chain: cms.Chain, pieces_outputs, station_x_m, loss_factor, positions_m, half, info, fine_zone_m=None, origin_x_m=0.0):
@@ -352,17 +395,21 @@ class SolidChainModel:
         self.half = bool(half)
         self.info = dict(info)
         # Station table: global x, owning piece, local output row base.
-        xs, owner, base = [], [], []
+        xs, owner, base, axis = [], [], [], []
         for j, x in enumerate(station_x_m):
             start = 1 if j > 0 else 0  # the shared cut station is taken from the left piece
             for k in range(start, len(x)):
                 xs.append(x[k])
                 owner.append(j)
                 base.append(3 * k)
+                axis.append(3 * len(x) + k)
         self.station_x_m = np.asarray(xs)
         self._owner = np.asarray(owner)
         self._base = np.asarray(base)
+        # neutral-axis output row of each station (after the piece's 3 * n_stations crown rows)
+        self._axis_row = np.asarray(axis)
         self._outputs = pieces_outputs
+        self.has_axis = all(o.shape[0] == 4 * len(x) for o, x in zip(pieces_outputs, station_x_m))
         self.rail_node_x_m = self.station_x_m
         self.fine_zone_m = fine_zone_m or (float(xs[0]), float(xs[-1]))
         self.origin_x_m = float(origin_x_m)
@@ -377,26 +424,45 @@ class SolidChainModel:
     def rail_x_range_m(self) -> tuple[float, float]:
         return float(self.station_x_m[0]), float(self.station_x_m[-1])
 
-    def displacement_operator(self, x_m, direction: str, where: str = "head_top") -> sp.csr_matrix:
-        """Rows (len(x), n) giving the railhead crown displacement in ``direction`` at ``x_m`` (m)."""
+    def _rows(self, direction: str, where: str) -> np.ndarray:
+        """Per station, its output row in the owning piece for ``direction`` read at ``where``."""
         if direction not in _DIRS:
             raise ValueError(f"direction must be x, y or z, got {direction!r}")
-        if where != "head_top":
-            raise ValueError("solid fidelity reads responses on the railhead crown line only (where='head_top')")
+        if where == "head_top":
+            return self._base + _DIRS[direction]
+        if where == "axis":
+            if direction != "x":
+                raise ValueError("solid fidelity reads the neutral axis in the longitudinal direction only (direction='x')")
+            if not self.has_axis:
+                raise ValueError("these solid pieces carry no neutral-axis rows (reduced before they were added)")
+            return self._axis_row
+        raise ValueError(f"solid fidelity reads responses on the railhead crown line (where='head_top') or the neutral axis (where='axis'), got {where!r}")
+
+    def _stations(self, x_m):
         x = np.atleast_1d(np.asarray(x_m, float))
         xs = self.station_x_m
         if np.any(x < xs[0] - 1e-9) or np.any(x > xs[-1] + 1e-9):
             raise ValueError(f"x_m outside the rail ({xs[0]:g} .. {xs[-1]:g} m)")
-        d = _DIRS[direction]
         e = np.clip(np.searchsorted(xs, x, side="right") - 1, 0, xs.size - 2)
         t = np.clip((x - xs[e]) / (xs[e + 1] - xs[e]), 0.0, 1.0)
+        return x, e, t
+
+    def displacement_operator(self, x_m, direction: str, where: str = "head_top") -> sp.csr_matrix:
+        """Rows (len(x), n) giving the displacement in ``direction`` at ``x_m`` (m) on the crown or the neutral axis.
+
+        ``where="head_top"``: the railhead crown node (x, y or z);
+        ``where="axis"``: the section's mean axial displacement (x only;
+        :func:`neutral_axis_output_rows`). Linear between stations.
+        """
+        rows_of = self._rows(direction, where)
+        x, e, t = self._stations(x_m)
         rows, cols, vals = [], [], []
         for p in range(x.size):
             for s, w in ((e[p], 1 - t[p]), (e[p] + 1, t[p])):
                 if w == 0:
                     continue
                 j = self._owner[s]
-                local = self._outputs[j][self._base[s] + d]
+                local = self._outputs[j][rows_of[s]]
                 idx = self.chain.index[j]
                 rows.append(np.full(idx.size, p))
                 cols.append(idx)
@@ -408,26 +474,19 @@ class SolidChainModel:
     #: or None where the pieces do not carry it.
     output_residuals: list | None = None
 
-    def output_operator(self, x_m, direction: str) -> sp.csr_matrix:
-        """Rows (len(x), P) on the stacked piece crown outputs (P = sum of the pieces' output rows).
+    def output_operator(self, x_m, direction: str, where: str = "head_top") -> sp.csr_matrix:
+        """Rows (len(x), P) on the stacked piece outputs (P = sum of the pieces' output rows); ``where`` as in :meth:`displacement_operator`.
 
         The same station interpolation as :meth:`displacement_operator`, but
         onto the pieces' output rows instead of the chain coordinates: with
         :meth:`residual_matrix` it gives the static flexibility of the
         fixed-interface modes the reduction left out.
         """
-        if direction not in _DIRS:
-            raise ValueError(f"direction must be x, y or z, got {direction!r}")
-        x = np.atleast_1d(np.asarray(x_m, float))
-        xs = self.station_x_m
-        if np.any(x < xs[0] - 1e-9) or np.any(x > xs[-1] + 1e-9):
-            raise ValueError(f"x_m outside the rail ({xs[0]:g} .. {xs[-1]:g} m)")
+        rows_of = self._rows(direction, where)
+        x, e, t = self._stations(x_m)
         starts = np.concatenate([[0], np.cumsum([o.shape[0] for o in self._outputs])])
-        d = _DIRS[direction]
-        e = np.clip(np.searchsorted(xs, x, side="right") - 1, 0, xs.size - 2)
-        t = np.clip((x - xs[e]) / (xs[e + 1] - xs[e]), 0.0, 1.0)
         rows = np.concatenate([np.arange(x.size), np.arange(x.size)])
-        cols = np.concatenate([starts[self._owner[e]] + self._base[e] + d, starts[self._owner[e + 1]] + self._base[e + 1] + d])
+        cols = np.concatenate([starts[self._owner[e]] + rows_of[e], starts[self._owner[e + 1]] + rows_of[e + 1]])
         vals = np.concatenate([1 - t, t])
         return sp.csr_matrix((vals, (rows, cols)), shape=(x.size, int(starts[-1])))
 

@@ -219,7 +219,7 @@ def build_solid_rig(spec: RigModel, progress: Callable[[float, str], None] | Non
             out["stations_from_start_m"] = xs - x0
             return out
 
-        key = dict(base, values=vals_json, bay=list(sig[:1]) + [list(sig[1])] + list(sig[2:]), chooser=psi is None, section_simplify=[SECTION_SIMPLIFY_FRACTION, SECTION_MOMENT_RTOL])
+        key = dict(base, values=vals_json, bay=list(sig[:1]) + [list(sig[1])] + list(sig[2:]), chooser=psi is None, section_simplify=[SECTION_SIMPLIFY_FRACTION, SECTION_MOMENT_RTOL], cb_format=2)
         reduced[sig] = cached_arrays("solid-rig-cb", key, compute)
         if psi is None:
             psi = reduced[sig]["psi_right"] if j < nbay - 1 else reduced[sig]["psi_left"]

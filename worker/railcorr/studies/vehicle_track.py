@@ -158,6 +158,12 @@ def creepage_diagnosis(res, x0_m: float, speed_m_per_s: float, radius_m: float, 
       rail under the wheel, its surface bending strain);
     * ``rail_residual``: the quasi-static part of the truncated modes.
 
+    In solid fidelity the neutral axis's u is the section's mean axial
+    displacement (:meth:`~railcorr.models.solid_chain.SolidChainModel.displacement_operator`,
+    ``where="axis"``) and ``rail_bending_rotation`` is the rest of the
+    crown's modal surface motion: the bending rotation and, besides it,
+    the section's own deformation under the crown (warping, indentation).
+
     Each part is band-passed like the forces; ``*_rms`` is its RMS and
     ``share`` its projection on the total band-passed creepage (the shares
     sum to 1; a negative share means it cancels part of the others).
@@ -328,6 +334,9 @@ def reduced_track(study, model_spec, a_static_m: float, progress: Progress, stop
         # the indentation correction's constants (beam keys stay as they were)
         key["solid_indentation"] = {"near_field_m": solid_contact.NEAR_FIELD_M, "fit_reach_m": solid_contact.FIT_REACH_M,
                                     "average_m": solid_contact.AVERAGE_M, "format": 3}
+        # the reduction holds the neutral-axis shapes (shapes_x_axial) of the solid
+        # (SolidChainModel, where="axis"): reductions cached without them are not reused
+        key["solid_neutral_axis"] = 1
     arrays = cached_arrays("vehicle-track-reduction", key, compute, cache_dir=cache_dir)
     fields = {name: arrays[name] for name in _REDUCTION_ARRAYS}
     fields.update({name: arrays.get(name) for name in _REDUCTION_OPTIONAL})
