@@ -120,6 +120,17 @@ def test_fixed_interface_cutoff_converges(full_interface_high, unreduced_hz):
     assert errors[2] < 5e-4, errors
 
 
+def _crown_z_rows(pieces):
+    """Stacked output rows of the crown's vertical displacement (each piece: 3 crown rows per station, then 1 axis row)."""
+    out, start = [], 0
+    for comp in pieces:
+        p = comp.outputs.shape[0]
+        nst = p // 4
+        out.append(start + 3 * np.arange(nst) + 2)
+        start += p
+    return np.concatenate(out)
+
+
 def test_residual_flexibility_completes_the_static_crown_flexibility(pieces, full_interface_high):
     """Reduced K + the pieces' output residuals = the unreduced static flexibility, whatever the cut-off."""
     import scipy.sparse as sp
@@ -132,7 +143,7 @@ def test_residual_flexibility_completes_the_static_crown_flexibility(pieces, ful
         rows.append(sp.csr_matrix((coo.data, (coo.row, idx[coo.col])), shape=(coo.shape[0], K.shape[0])))
     R = sp.vstack(rows).tocsc()
     exact = np.asarray(R.T.multiply(spla.splu(sp.csc_matrix(K)).solve(R.T.toarray())).sum(axis=0)).ravel()
-    z = np.arange(2, R.shape[0], 3)  # the crown's vertical output rows
+    z = _crown_z_rows(pieces)  # the crown's vertical output rows
     errors = {}
     for factor in (1.5, 4.5):
         reduced = [cms.truncate_modes(p, factor * BAND_HZ) for p in full_interface_high]
@@ -178,7 +189,7 @@ def test_cut_static_shapes_remove_the_dip_at_the_cuts(pieces):
     # station appears twice in the stacked outputs: once per piece)
     xs = np.concatenate([np.unique(c_.dof_x_m[~np.isnan(c_.dof_x_m)]) for c_ in pieces])
     near = np.flatnonzero(np.min(np.abs(xs[:, None] - np.array(BOUNDS_M[1:3])[None, :]), axis=1) <= 0.04 + 1e-9)
-    z = 3 * near + 2
+    z = _crown_z_rows(pieces)[near]
     mid = pieces[1]
     mid.cut_loads = near_cut_crown_loads(mid, np.unique(mid.dof_x_m[~np.isnan(mid.dof_x_m)]), CUT_LOAD_ZONE_M)
     errors = {}

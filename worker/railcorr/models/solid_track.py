@@ -150,9 +150,10 @@ def _key(spec: TrackModel, role: str, x0: float, x1: float, seat: float) -> dict
     d = spec.model_dump(mode="json")
     for k in ("span_count", "element_length_m", "coarse_element_length_m", "rigid_column_stiffness_n_per_m", "loss_factor"):
         d.pop(k, None)
-    # cb_format 4: the pieces carry their crown residual flexibility
-    # (output_residual) and the cut basis holds the static shapes of the
-    # crown loads within CUT_LOAD_ZONE_M of the cut
+    # cb_format 5: the pieces carry their crown residual flexibility
+    # (output_residual), the cut basis holds the static shapes of the crown
+    # loads within CUT_LOAD_ZONE_M of the cut (4), and the outputs hold the
+    # neutral-axis rows after the crown rows (5)
     d.update(role=role, piece_length_m=round(x1 - x0, 12), seat_from_start_m=round(seat - x0, 12), cb_format=5,
              cut_load_zone_m=CUT_LOAD_ZONE_M)
     return d
