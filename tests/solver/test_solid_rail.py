@@ -61,3 +61,27 @@ def test_one_foot_column_is_a_finite_stiffness_converging_with_the_mesh():
     # halving dx (the direction that matters for a line support) changes k by a few % -> 10 %.
     assert finer.column_stiffness_n_per_m == pytest.approx(coarse.column_stiffness_n_per_m, rel=0.10)
     assert finer.column_stiffness_n_per_m < coarse.column_stiffness_n_per_m  # refinement only softens
+
+
+def test_track_stations_are_equally_spaced_through_columns_and_cuts():
+    """The solid track's stations: one spacing everywhere, at most the asked one, through every column and cut."""
+    from railcorr.models.solid_chain import section_mesh, uniform_spacing
+    from railcorr.models.solid_track import COLUMN_SPACING_M, ROW_Y_M, build_piece, station_spacing_m
+    from railcorr.schema import TrackModel
+
+    # 70 mm and 230 mm have the divisors 10, 5, 10/3, 2.5, 2 mm ...
+    assert uniform_spacing([0.07, 0.23], 0.01) == pytest.approx(0.01)
+    assert uniform_spacing([0.07, 0.23], 0.0075) == pytest.approx(0.005)
+    assert uniform_spacing([0.07, 0.23], 0.004) == pytest.approx(0.01 / 3)
+    # incommensurate lengths: the asked spacing is kept
+    assert uniform_spacing([0.07, 0.07 * np.sqrt(2)], 0.01, max_divisions=50) == pytest.approx(0.01)
+    spec = TrackModel(fidelity="solid", solid_section_edge_m=0.03, solid_station_spacing_m=0.0075)
+    dx = station_spacing_m(spec)
+    assert dx == pytest.approx(0.005)
+    section = section_mesh("54E1", True, 0.03, ROW_Y_M)
+    seat = 0.3
+    _, xs = build_piece(spec, section, 0.0, 0.6, seat, True, True, spacing_m=dx)
+    steps = np.diff(xs)
+    assert np.allclose(steps, dx, rtol=1e-9, atol=1e-12)
+    for x in (seat - COLUMN_SPACING_M, seat, seat + COLUMN_SPACING_M):
+        assert np.min(np.abs(xs - x)) < 1e-12

@@ -177,7 +177,12 @@ class TrackModel(StrictModel):
         0.01, ge=0.002, le=0.03, description="Solid fidelity: quad edge of the 54E1 section mesh, m."
     )
     solid_station_spacing_m: float = Field(
-        0.01, ge=0.002, le=0.05, description="Solid fidelity: largest spacing of the mesh stations along the rail, m."
+        0.01,
+        ge=0.002,
+        le=0.05,
+        description="Solid fidelity: largest spacing of the mesh stations along the rail, m; the stations are made "
+        "equally spaced, at the largest spacing up to this that divides the 70 mm column spacing and the "
+        "column-to-cut length (10 mm stays 10 mm, 7.5 mm becomes 5 mm).",
     )
     solid_half_section: bool = Field(
         True,

@@ -73,6 +73,26 @@ def section_mesh(profile: str, half: bool, edge_m: float, bottom_y_m) -> Section
     return polygon_quads(section_polygon(profile, half, bottom_y_m), edge_m)
 
 
+def uniform_spacing(segments_m, spacing_m: float, max_divisions: int = 1000) -> float:
+    """The largest station spacing (m) at most ``spacing_m`` that divides every segment length in ``segments_m`` (m).
+
+    With it the stations through the segments' ends are equally spaced, so
+    the mesh is the same at every position along the rail. Returns
+    ``spacing_m`` itself where no spacing of at least ``min(segments) /
+    max_divisions`` divides them all (incommensurate lengths).
+    """
+    seg = np.asarray([v for v in segments_m if v > 1e-9], float)
+    if seg.size == 0:
+        return float(spacing_m)
+    shortest = float(seg.min())
+    for k in range(max(1, int(np.ceil(shortest / spacing_m - 1e-9))), max_divisions + 1):
+        d = shortest / k
+        ratio = seg / d
+        if np.all(np.abs(ratio - np.round(ratio)) < 1e-6):
+            return float(d)
+    return float(spacing_m)
+
+
 def stations(x0_m: float, x1_m: float, required_m, spacing_m: float) -> np.ndarray:
     """x stations from ``x0_m`` to ``x1_m`` through every required point, at most ``spacing_m`` apart."""
     req = np.unique(np.concatenate([[x0_m, x1_m], np.asarray(required_m, float)]))

@@ -4,7 +4,8 @@ Model (paper 2.1.1, Fig. 3c; physics brief sec. 2; SI units):
 
 * rail: hex8 solid with incompatible modes (:mod:`railcorr.fe.hex8`) on a
   gmsh quad mesh of the 54E1 section (edge ``solid_section_edge_m``),
-  extruded through stations at most ``solid_station_spacing_m`` apart; by
+  extruded through equally spaced stations at most ``solid_station_spacing_m``
+  apart (:func:`station_spacing_m`); by
   default the half section ``y >= 0`` with the symmetry plane (v = 0 on
   y = 0): this keeps the longitudinal and vertical motion and drops lateral
   bending and torsion (and the 1/40 inclination, which the beam also
@@ -52,7 +53,7 @@ import scipy.sparse as sp
 from ..schema import TrackModel
 from ..solvers import cms
 from ..track_layout import layout
-from .solid_chain import SolidChainModel, finish_component, rail_piece, section_mesh, stations
+from .solid_chain import SolidChainModel, finish_component, rail_piece, section_mesh, stations, uniform_spacing
 
 #: Fastening pattern (shared with beam fidelity).
 COLUMN_SPACING_M = 0.07
@@ -81,12 +82,32 @@ def _lon_values(lon):
     return lon
 
 
-def build_piece(spec: TrackModel, section, x0_m: float, x1_m: float, seat_m: float, left: bool, right: bool):
-    """One sleeper with its rail piece [x0, x1] (global x, m); ``left`` / ``right``: a cut there."""
+def station_spacing_m(spec: TrackModel) -> float:
+    """The track's station spacing along the rail, m: uniform over the repeated span (:func:`~.solid_chain.uniform_spacing`).
+
+    The stations run through the seat columns and the mid-span cuts, so a
+    spacing that divides the column spacing (70 mm) and the column-to-cut
+    length (230 mm on the paper track) makes them equally spaced everywhere
+    the wheel runs: the largest such spacing at most
+    ``solid_station_spacing_m`` (10 mm gives 10 mm; 7.5 mm gives 5 mm). A
+    spacing that changes from the seat zone to the rest of the span would
+    give the static crown flexibility a sleeper-periodic mesh pattern, whose
+    harmonics fall in the band (docs/solid.md, station spacing).
+    """
+    to_cut = 0.5 * spec.sleeper_spacing_m - COLUMN_SPACING_M
+    return uniform_spacing([COLUMN_SPACING_M, to_cut], spec.solid_station_spacing_m)
+
+
+def build_piece(spec: TrackModel, section, x0_m: float, x1_m: float, seat_m: float, left: bool, right: bool,
+                spacing_m: float | None = None):
+    """One sleeper with its rail piece [x0, x1] (global x, m); ``left`` / ``right``: a cut there.
+
+    ``spacing_m``: the largest station spacing (m); ``solid_station_spacing_m`` when None.
+    """
     half = spec.solid_half_section
     cols = seat_m + np.array([-COLUMN_SPACING_M, 0.0, COLUMN_SPACING_M])
     cols = cols[(cols >= x0_m - 1e-9) & (cols <= x1_m + 1e-9)]
-    x = stations(x0_m, x1_m, cols, spec.solid_station_spacing_m)
+    x = stations(x0_m, x1_m, cols, spec.solid_station_spacing_m if spacing_m is None else spacing_m)
     mesh, rail_K, rail_M, piece, foot, row_nodes = rail_piece(spec, section, x, ROW_Y_M)
     ns = len(section.nodes_yz_m)
     yz = section.nodes_yz_m
@@ -175,6 +196,7 @@ def build_solid_track(spec: TrackModel, progress: Callable[[float, str], None] |
     bounds = np.concatenate([[0.0], cuts, [length]])
     report(0.0, "meshing")
     section = None
+    dx = station_spacing_m(spec)
 
     def get_section():
         nonlocal section
@@ -187,13 +209,13 @@ def build_solid_track(spec: TrackModel, progress: Callable[[float, str], None] |
         left, right = j > 0, j < sleepers.size - 1
 
         def compute():
-            comp, xs = build_piece(spec, get_section(), x0, x1, seat, left, right)
-            comp.cut_loads = near_cut_crown_loads(comp, xs, max(CUT_LOAD_ZONE_M, spec.solid_station_spacing_m))
+            comp, xs = build_piece(spec, get_section(), x0, x1, seat, left, right, spacing_m=dx)
+            comp.cut_loads = near_cut_crown_loads(comp, xs, max(CUT_LOAD_ZONE_M, dx))
             out = cms.craig_bampton(comp, spec.solid_fixed_interface_hz, interface=interface(left, right, comp), slab_m=SLAB_M)
             out["stations_from_start_m"] = xs - x0
             return out
 
-        return cached_arrays("solid-track-cb", _key(spec, role, x0, x1, seat), compute)
+        return cached_arrays("solid-track-cb", dict(_key(spec, role, x0, x1, seat), station_spacing_used_m=round(dx, 12)), compute)
 
     report(0.05, "span reduction")
     mid = sleepers.size // 2
@@ -225,7 +247,7 @@ def build_solid_track(spec: TrackModel, progress: Callable[[float, str], None] |
         solid=dict(
             section="half (symmetry plane y = 0)" if spec.solid_half_section else "full",
             section_edge_m=spec.solid_section_edge_m,
-            station_spacing_m=spec.solid_station_spacing_m,
+            station_spacing_m=dx,
             section_node_count=int(len(get_section().nodes_yz_m)) if section is not None else None,
             span_full_dof_count=int(span["sizes"][3]),
             span_fixed_interface_modes=m_span,
