@@ -1,7 +1,8 @@
 """Benchmark of solid fidelity (CMS-reduced hex8 rail) against beam fidelity in the same run.
 
 Goals (issue 9, 2 cores): solid track reduction cold <= 3 min and cached
-<= 5 s; solid rig hammer test to 10 kHz <= 2 min; peak RSS <= 4 GiB.
+<= 5 s; a solid vehicle-track run of 1.2 m cold <= 5 min and cached <= 60 s;
+solid rig hammer test to 10 kHz <= 2 min; peak RSS <= 4 GiB.
 
 Cases, each in its own Python process (its own peak RSS), with an empty
 disk cache for "cold" and the cache just written for "cached":
@@ -9,7 +10,11 @@ disk cache for "cold" and the cache just written for "cached":
 * ``track-modal``: the paper-track (34 spans, type-II) modal study to 2 kHz,
   solid (cold, cached) and beam;
 * ``rig-hammer``: the paper-rig type-3 x hammer test to 10 kHz, solid (cold,
-  cached) and beam.
+  cached) and beam;
+* ``vehicle-track``: 1.2 m of the paper-track (type-II) at 140 km/h with the
+  defaults otherwise (paper start, non-steady contact, modes to 6 kHz),
+  solid (cold: reduction, modes, indentation measure and tables; cached: the
+  reduced track from disk, then the transient) and beam (cold).
 
 Ratios: solid / beam wall time (same run), and every time normalised by the
 machine baseline of bench/_common.py. Writes ``bench/results/solid.json``.
@@ -43,7 +48,7 @@ print(json.dumps({
     "wall_s": round(t1 - t0, 3),
     "study_s": s["wall_time_s"],
     "phases_s": {k: round(v, 3) for k, v in phases.items()},
-    "mode_count": s["mode_count"],
+    "mode_count": s.get("mode_count", s.get("modes_kept")),
     "reduced_dof_count": (s["model"].get("solid") or {}).get("reduced_dof_count"),
     "full_dof_equivalent": (s["model"].get("solid") or {}).get("full_dof_equivalent"),
     "dof_count": s["model"].get("dof_count"),
@@ -56,12 +61,15 @@ CASES = {
                     180.0, 5.0),
     "rig-hammer": ({"kind": "hammer", "model": {"preset": "paper-rig", "constraint": 3}, "direction": "x",
                     "fmax_hz": 10000.0}, 120.0, None),
+    "vehicle-track": ({"kind": "vehicle_track", "model": {"preset": "paper-track", "longitudinal": "type-II"},
+                       "run_length_m": 1.2, "speed_kmh": 140.0}, 300.0, 60.0),
 }
 RSS_GOAL_MIB = 4096.0
 
 
 def main() -> int:
-    report = Report("solid", "solid track reduction cold <= 180 s, cached <= 5 s; rig hammer to 10 kHz <= 120 s; RSS <= 4 GiB")
+    report = Report("solid", "solid track reduction cold <= 180 s, cached <= 5 s; rig hammer to 10 kHz <= 120 s; "
+                             "vehicle-track 1.2 m cold <= 300 s, cached <= 60 s; RSS <= 4 GiB")
     report.data["cases"] = {}
     ok = True
     for name, (study, cold_goal, cached_goal) in CASES.items():
