@@ -62,7 +62,9 @@ export async function render(view, ctx) {
       ["Attempts", run.attempts ?? ""],
     ];
     // Which model ran matters as much as its inputs: beam and solid fidelity differ above ~1.5 kHz.
-    const fidelity = run.spec?.model?.fidelity;
+    // A model without the field ran the schema's default, beam.
+    const model = run.spec?.model || run.spec?.base?.model;
+    const fidelity = model ? (model.fidelity || "beam") : null;
     if (fidelity) rows.splice(2, 0, ["Model fidelity", fidelity === "solid" ? "solid (hex8 rail, CMS-reduced)" : "beam (Timoshenko rail)"]);
     if (run.cached_from) rows.push(["Computed by", h("a", { href: `#/runs/${run.cached_from}` }, shortId(run.cached_from))]);
     if (run.sweep_id) rows.push(["Sweep", h("a", { href: `#/sweeps/${run.sweep_id}` }, shortId(run.sweep_id))]);
