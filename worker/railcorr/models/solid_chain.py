@@ -342,9 +342,14 @@ def finish_component(piece: Piece, rail_K, rail_M, left_nodes, right_nodes, extr
     R = sp.vstack([R, neutral_axis_output_rows(piece, rail_M, free)]).tocsr()
 
     def rigid(nodes_and_extra):
-        # Rigid-body motions of a cut (translations, rotations about the
-        # cut centre), on its free dofs in the order of boundary(); extra
-        # dofs (a beam node) follow their rigid motion from extra_points.
+        # Rigid-body motions of a cut (translations, rotations about the cut
+        # centre), on its free dofs in the order of boundary(). A cut with
+        # extra dofs (the rig's I-beam node) gets the rail section's rigid
+        # motions with the extra dofs still, and each free extra dof's unit
+        # motion with the rail still: the joint rigid motions are their sums,
+        # and "rail moves, beam still" (a rail sliding or bouncing on soft
+        # blocks, the beam held by its supports) is then exact in the cut
+        # basis instead of approximated by characteristic modes.
         nodes, extra = nodes_and_extra
         if nodes is None:
             return None
@@ -359,24 +364,20 @@ def finish_component(piece: Piece, rail_K, rail_M, left_nodes, right_nodes, extr
                 axis = np.zeros(3)
                 axis[t - 3] = 1.0
                 disp = np.cross(axis, p)
-            col = [disp.ravel()]
-            for e in extra:
-                x, y, z, local = piece_extra_points[int(e)]
-                if local < 3:
-                    if t < 3:
-                        col.append([1.0 if int(local) == t else 0.0])
-                    else:
-                        axis = np.zeros(3)
-                        axis[t - 3] = 1.0
-                        col.append([np.cross(axis, [x - xyz[0, 0], y, z])[int(local)]])
-                else:
-                    col.append([1.0 if (t >= 3 and int(local) - 3 == t - 3) else 0.0])
-            cols.append(np.concatenate(col))
+            cols.append(disp.ravel())
         V = np.column_stack(cols)
-        d = np.concatenate([(3 * np.asarray(nodes)[:, None] + np.arange(3)).ravel(), np.asarray(extra, int)])
-        V = V[index[d] >= 0]
         # Half section: only the symmetric motions (x, z translation, pitch).
-        return V[:, [0, 2, 4]] if piece.half else V
+        if piece.half:
+            V = V[:, [0, 2, 4]]
+        d = 3 * np.asarray(nodes)[:, None] + np.arange(3)
+        rail_free = index[d.ravel()] >= 0
+        V = V[rail_free]
+        extra = np.asarray(extra, int)
+        extra = extra[index[extra] >= 0] if extra.size else extra
+        if extra.size == 0:
+            return V
+        ne = extra.size
+        return np.block([[V, np.zeros((V.shape[0], ne))], [np.zeros((ne, V.shape[1])), np.eye(ne)]])
 
     piece_extra_points = getattr(piece, "extra_points", {})
     # x of every free dof (NaN for extra dofs without a position, e.g. a sleeper).

@@ -28,8 +28,11 @@ track's 0.14 m seat is an assumption (docs/solid.md).
 Reduction: the rail and beam are cut midway between fastenings; each bay
 is a Craig-Bampton component whose cut dofs are the rail section's nodes
 and the beam node there; identical bays are reduced once; every cut's
-boundary is reduced to ``solid_interface_modes`` characteristic constraint
-modes (:mod:`railcorr.solvers.cms`).
+boundary is reduced to ``solid_interface_modes`` columns: the rail section's
+rigid motions with the beam node still and the beam node's unit motions with
+the rail still, then characteristic constraint modes
+(:mod:`railcorr.solvers.cms`). Without the first block the rail's motions on
+soft type-1 blocks came out far too stiff (sliding 32 instead of 2 Hz).
 """
 
 from __future__ import annotations
@@ -124,7 +127,7 @@ def build_bay(spec: RigModel, section, x0_m: float, x1_m: float, supports_m, val
     bdofs = piece.add_extra(free_b.size)
     bindex = -np.ones(6 * len(xb), int)
     bindex[free_b] = bdofs
-    # Beam dof positions, for the rigid-body motions of the cuts (solid_chain.finish_component).
+    # Beam dof positions (x of the dofs for the slab of cms.craig_bampton, solid_chain.finish_component).
     piece.extra_points = {
         int(bindex[6 * k + loc]): (float(xb[k]), 0.0, -half_depth, loc)
         for k in (0, len(xb) - 1) for loc in range(6) if bindex[6 * k + loc] >= 0
@@ -219,7 +222,9 @@ def build_solid_rig(spec: RigModel, progress: Callable[[float, str], None] | Non
             out["stations_from_start_m"] = xs - x0
             return out
 
-        key = dict(base, values=vals_json, bay=list(sig[:1]) + [list(sig[1])] + list(sig[2:]), chooser=psi is None, section_simplify=[SECTION_SIMPLIFY_FRACTION, SECTION_MOMENT_RTOL], cb_format=2)
+        # cb_format 3: the cut basis holds the rail section's rigid motions with the
+        # beam still and the beam node's unit motions with the rail still.
+        key = dict(base, values=vals_json, bay=list(sig[:1]) + [list(sig[1])] + list(sig[2:]), chooser=psi is None, section_simplify=[SECTION_SIMPLIFY_FRACTION, SECTION_MOMENT_RTOL], cb_format=3)
         reduced[sig] = cached_arrays("solid-rig-cb", key, compute)
         if psi is None:
             psi = reduced[sig]["psi_right"] if j < nbay - 1 else reduced[sig]["psi_left"]

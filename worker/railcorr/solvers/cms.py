@@ -297,6 +297,15 @@ def characteristic_modes(count: int, cut_loads: bool = False, rank_tol: float = 
     (Castanier, Tan & Pierre 2001) serve both sides. A piece with one cut
     uses that side alone.
 
+    With the component's ``left_rigid`` / ``right_rigid`` the basis holds
+    that block exactly (M-orthonormalised) and the characteristic modes of
+    the cut's M-orthogonal complement after it, ``count`` columns in all
+    (at least the block's). The block is the cut's rigid-body motions, or on
+    a cut that also holds other dofs (the rig's I-beam node,
+    :func:`railcorr.models.solid_chain.finish_component`) the rail section's
+    rigid motions with those dofs still and their unit motions with the rail
+    still.
+
     ``cut_loads``: also add the cut's static response to the component's
     ``cut_loads`` (condensed by :func:`craig_bampton`): ``u_b = (K_ll +
     K_rr)^-1 f_b`` for the loads beside the cut on either piece. These are
@@ -328,8 +337,11 @@ def characteristic_modes(count: int, cut_loads: bool = False, rank_tol: float = 
         if not ks:
             return None, None
         kc, mc = _sym(sum(ks)), _sym(sum(ms))
-        c = int(min(count, kc.shape[0]))
         rigid = rigid_rr if rigid_rr is not None else rigid_ll
+        # ``count`` columns in all, but never fewer than the rigid block (all
+        # of which are kept; the rig's cuts hold 12 on a full section).
+        nrig = 0 if rigid is None else rigid.shape[1]
+        c = int(min(max(count, nrig), kc.shape[0]))
         if rigid is None or rigid.shape[1] == 0:
             _, psi = sla.eigh(kc, mc, subset_by_index=(0, c - 1))
         else:
