@@ -8,7 +8,7 @@ the rail's rigid motions with the beam still and the beam node's own unit
 motions, so these modes come out right with the default interface modes. With
 only the joint rigid motions (rail and beam together) in the basis, the
 characteristic modes approximated "rail moves, beam still" and the sliding
-mode of this model came out at 43.8 Hz instead of 3.96 Hz (docs/solid.md).
+mode of this model came out at 43.8 Hz instead of 3.96 Hz.
 
 Smallest rig the schema allows: 0.4 m rail, 3 constraint positions (cuts at
 0.1 and 0.3 m, so the middle bay, which has no block, chooses the basis as on
@@ -76,3 +76,20 @@ def test_type1_rail_bounces_and_pitches_on_its_blocks(modes):
     ver = [f for f, fam in zip(res.frequency_hz, res.families) if fam == "vertical"]
     # measured 32.36 and 41.98 Hz (joint rigid motions only: 47.5 and 53.2 Hz)
     assert ver[:2] == pytest.approx([bounce, pitch], rel=0.02)
+
+
+def test_fewest_interface_modes_keep_the_whole_rigid_block(tmp_path, monkeypatch):
+    # The schema's fewest interface modes (4) are fewer than the cut's block
+    # (half section: 3 rail motions + the beam node's 3 free dofs): the basis
+    # is then that block alone, all of it (no characteristic mode, no
+    # truncation), and still holds the rail sliding on its blocks exactly.
+    monkeypatch.setenv("RAILCORR_CACHE_DIR", str(tmp_path / "cache"))
+    spec = RigModel(**{**SPEC, "solid_interface_modes": 4})
+    model = build_solid_rig(spec)
+    res = model.modal_analysis(100.0)
+    sizes = model.info["solid"]
+    m = sum(sizes["bay_fixed_interface_modes"])
+    assert model.n == m + 2 * 6  # two cuts, 6 columns each
+    k_x = 2 * CONSTRAINT_TYPES[1]["longitudinal"][0]
+    expected = np.sqrt(k_x / _rail_mass_kg(spec)) / (2 * np.pi)
+    assert res.frequency_hz[0] == pytest.approx(expected, rel=0.02)

@@ -356,7 +356,11 @@ def characteristic_modes(count: int, cut_loads: bool = False, rank_tol: float = 
             mp = mp + mc @ R @ R.T @ mc
             _, vecs = sla.eigh(_sym(kp), _sym(mp), subset_by_index=(0, c - 1))
             vecs = P @ vecs
-            keep = np.linalg.norm(vecs, axis=0) > 1e-8 * np.linalg.norm(vecs)
+            # The eigenvectors are mp-orthonormal, so after P a complement
+            # direction keeps an M-norm of 1 and a rigid one only round-off
+            # (an absolute measure: with count at most the block's size
+            # every vector is a rigid one).
+            keep = np.einsum("ij,ij->j", vecs, mc @ vecs) > 1e-6
             psi = _m_orthonormal(np.hstack([R, vecs[:, keep]]), mc)[:, :c]
         return (psi if k_ll is not None else None), (psi if k_rr is not None else None)
 
