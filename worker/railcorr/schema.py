@@ -189,7 +189,11 @@ class TrackModel(StrictModel):
         description="Solid fidelity: mesh half the section with a symmetry plane (keeps longitudinal and vertical motion, drops lateral bending and torsion).",
     )
     solid_interface_modes: int = Field(
-        40, ge=4, le=400, description="Solid fidelity: characteristic constraint modes kept at each span cut, -."
+        40,
+        ge=4,
+        le=400,
+        description="Solid fidelity: columns of each span cut's basis: the cut's rigid motions, then characteristic "
+        "constraint modes (the static shapes of the wheel loads near the cut come on top), -.",
     )
     solid_fixed_interface_hz: float = Field(
         16000.0,
@@ -260,7 +264,11 @@ class RigModel(StrictModel):
         description="Solid fidelity: mesh half the section with a symmetry plane (no lateral hammer direction then).",
     )
     solid_interface_modes: int = Field(
-        40, ge=4, le=400, description="Solid fidelity: characteristic constraint modes kept at each bay cut, -."
+        40,
+        ge=4,
+        le=400,
+        description="Solid fidelity: columns of each bay cut's basis: the rail's and the I-beam's rigid motions "
+        "(12 on the full section), then characteristic constraint modes, -.",
     )
     solid_fixed_interface_hz: float = Field(
         30000.0, ge=1000.0, le=100000.0, description="Solid fidelity: cut-off of the fixed-interface bay modes, Hz (at least twice the band)."
