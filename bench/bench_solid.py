@@ -14,7 +14,9 @@ disk cache for "cold" and the cache just written for "cached":
 * ``vehicle-track``: 1.2 m of the paper-track (type-II) at 140 km/h with the
   defaults otherwise (paper start, non-steady contact, modes to 6 kHz),
   solid (cold: reduction, modes, indentation measure and tables; cached: the
-  reduced track from disk, then the transient) and beam (cold).
+  reduced track from disk, then the transient) and beam.
+
+Beam runs are cold too (an empty cache of their own).
 
 Ratios: solid / beam wall time (same run), and every time normalised by the
 machine baseline of bench/_common.py. Writes ``bench/results/solid.json``.
@@ -49,9 +51,9 @@ print(json.dumps({
     "study_s": s["wall_time_s"],
     "phases_s": {k: round(v, 3) for k, v in phases.items()},
     "mode_count": s.get("mode_count", s.get("modes_kept")),
-    "reduced_dof_count": (s["model"].get("solid") or {}).get("reduced_dof_count"),
-    "full_dof_equivalent": (s["model"].get("solid") or {}).get("full_dof_equivalent"),
-    "dof_count": s["model"].get("dof_count"),
+    "reduced_dof_count": ((s.get("model") or {}).get("solid") or {}).get("reduced_dof_count"),
+    "full_dof_equivalent": ((s.get("model") or {}).get("solid") or {}).get("full_dof_equivalent"),
+    "dof_count": (s.get("model") or {}).get("dof_count"),
     "peak_rss_mib": round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0, 1),
 }))
 """
@@ -78,12 +80,15 @@ def main() -> int:
             rows = {}
             beam = dict(study, model=dict(study["model"], fidelity="beam"))
             solid = dict(study, model=dict(study["model"], fidelity="solid"))
-            rows["beam"] = run_child(CHILD, json.dumps(beam), timeout_s=1800)
+            # beam cold too (its own empty cache), so that the ratios compare like with like
+            beam_env = f"import os; os.environ['RAILCORR_CACHE_DIR'] = {cache + '-beam'!r}\n"
+            rows["beam"] = run_child(beam_env + CHILD, json.dumps(beam), timeout_s=1800)
             env_code = f"import os; os.environ['RAILCORR_CACHE_DIR'] = {cache!r}\n"
             rows["solid_cold"] = run_child(env_code + CHILD, json.dumps(solid), timeout_s=1800)
             rows["solid_cached"] = run_child(env_code + CHILD, json.dumps(solid), timeout_s=1800)
         finally:
             shutil.rmtree(cache, ignore_errors=True)
+            shutil.rmtree(cache + "-beam", ignore_errors=True)
         row = dict(rows, study=study)
         if any("error" in r for r in rows.values()):
             ok = False
