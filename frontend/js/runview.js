@@ -162,8 +162,10 @@ export function keyParams(run) {
   const parts = [];
   if (s.kind === "sweep" && s.base) parts.push(`sweep of ${s.base.kind}`);
   if (m.preset) parts.push(m.preset);
-  if (m.longitudinal !== undefined) parts.push(`longitudinal ${typeof m.longitudinal === "object" ? `${m.longitudinal.stiffness_n_per_m} N/m` : m.longitudinal}`);
+  // A comparison replaces the model's longitudinal constraint by each of its own.
+  if (m.longitudinal !== undefined && !Array.isArray(s.constraints)) parts.push(`longitudinal ${typeof m.longitudinal === "object" ? `${m.longitudinal.stiffness_n_per_m} N/m` : m.longitudinal}`);
   if (m.constraint !== undefined) parts.push(`constraint ${m.constraint}`);
+  if (m.fidelity === "solid") parts.push("solid");
   if (Array.isArray(s.constraints)) parts.push(`constraints ${s.constraints.map((c) => (typeof c === "object" ? `${c.stiffness_n_per_m} N/m` : c)).join(" / ")}`);
   if (s.direction) parts.push(`impact ${s.direction} at position ${s.excitation_position ?? ""}`.trim());
   if (s.fmax_hz) parts.push(`to ${s.fmax_hz} Hz`);
