@@ -209,3 +209,27 @@ def test_cut_static_shapes_remove_the_dip_at_the_cuts(pieces):
     # the shapes, not the exact chain's).
     assert errors[False] > 0.02, errors
     assert errors[True] < 5e-4, errors
+
+
+def test_dynamic_correction_tightens_the_reduction(pieces, unreduced_hz):
+    """The constraint modes' first-order dynamic correction: a larger Ritz basis, so frequencies can only fall towards the unreduced ones."""
+    from railcorr.models.solid_track import DYNAMIC_CORRECTION_TOL
+
+    cutoff = 1.5 * BAND_HZ  # a low cut-off, where the truncation shows
+    errors, sizes = {}, {}
+    for tol in (None, DYNAMIC_CORRECTION_TOL):
+        mid = cms.craig_bampton(pieces[1], cutoff, interface=cms.characteristic_modes(40), slab_m=SLAB_M, dynamic_correction_tol=tol)
+        psi = mid["psi_right"]
+        reduced = [cms.craig_bampton(pieces[0], cutoff, interface=(None, psi), dynamic_correction_tol=tol), mid,
+                   cms.craig_bampton(pieces[2], cutoff, interface=(psi, None), dynamic_correction_tol=tol)]
+        freq, _ = chain_hz(reduced)
+        assert freq.size == unreduced_hz.size
+        assert np.all(freq >= unreduced_hz * (1 - 1e-9))  # Ritz upper bounds
+        errors[tol] = (freq - unreduced_hz) / unreduced_hz
+        sizes[tol] = int(mid["correction_count"])
+    assert sizes[None] == 0 and sizes[DYNAMIC_CORRECTION_TOL] > 0
+    # nested bases: never worse, mode by mode; and much better at this
+    # cut-off (measured: max 1.1 % without, 0.011 % with 46 correction
+    # vectors on the interior piece; bound a tenth)
+    assert np.all(errors[DYNAMIC_CORRECTION_TOL] <= errors[None] + 1e-12)
+    assert errors[DYNAMIC_CORRECTION_TOL].max() < 0.1 * errors[None].max()

@@ -70,6 +70,12 @@ SLAB_M = None
 #: miss. Measured on the 10 mm mesh (docs/solid.md): 10 mm leaves a dip at
 #: +-20 mm, 30 mm changes the static crown flexibility by < 1e-4 over 20 mm.
 CUT_LOAD_ZONE_M = 0.02
+#: Each piece also keeps the first-order dynamic correction of its constraint
+#: modes (cms.craig_bampton, dynamic_correction_tol), thinned to the directions
+#: with at least this fraction of the largest strain energy: without it the
+#: modes near the 6 kHz modal cut-off carry a cusp at every cut that the
+#: wheel feels (docs/solid.md, "Fixed-interface cut-off and the cuts").
+DYNAMIC_CORRECTION_TOL = 1e-2
 SLEEPER_WIDTH_M = 0.25
 SLEEPER_DEPTH_M = 0.2
 
@@ -174,8 +180,10 @@ def _key(spec: TrackModel, role: str, x0: float, x1: float, seat: float) -> dict
     # cb_format 5: the pieces carry their crown residual flexibility
     # (output_residual), the cut basis holds the static shapes of the crown
     # loads within CUT_LOAD_ZONE_M of the cut (4), and the outputs hold the
-    # neutral-axis rows after the crown rows (5)
-    d.update(role=role, piece_length_m=round(x1 - x0, 12), seat_from_start_m=round(seat - x0, 12), cb_format=5,
+    # neutral-axis rows after the crown rows (5), the dynamic correction
+    # vectors of the constraint modes (6)
+    d.update(role=role, piece_length_m=round(x1 - x0, 12), seat_from_start_m=round(seat - x0, 12), cb_format=6,
+             dynamic_correction_tol=DYNAMIC_CORRECTION_TOL,
              cut_load_zone_m=CUT_LOAD_ZONE_M)
     return d
 
@@ -211,7 +219,8 @@ def build_solid_track(spec: TrackModel, progress: Callable[[float, str], None] |
         def compute():
             comp, xs = build_piece(spec, get_section(), x0, x1, seat, left, right, spacing_m=dx)
             comp.cut_loads = near_cut_crown_loads(comp, xs, max(CUT_LOAD_ZONE_M, dx))
-            out = cms.craig_bampton(comp, spec.solid_fixed_interface_hz, interface=interface(left, right, comp), slab_m=SLAB_M)
+            out = cms.craig_bampton(comp, spec.solid_fixed_interface_hz, interface=interface(left, right, comp), slab_m=SLAB_M,
+                                    dynamic_correction_tol=DYNAMIC_CORRECTION_TOL)
             out["stations_from_start_m"] = xs - x0
             return out
 

@@ -91,8 +91,20 @@ def craig_bampton(
     interface: Callable | tuple | None = None,
     progress: Callable[[float, str], None] | None = None,
     slab_m: float | None = None,
+    dynamic_correction_tol: float | None = None,
 ) -> dict:
     """Craig-Bampton reduction of ``comp`` with fixed-interface modes up to ``cutoff_hz``.
+
+    ``dynamic_correction_tol``: also keep the first-order dynamic correction
+    of the constraint modes, ``K_ii^-1 (M_ii Phi_c + M_ib B)`` (the interior's
+    static answer to the inertia of the cut motions), M-orthogonal to the kept
+    fixed-interface modes: the part of the truncated modes that a cut motion
+    excites. Without it a mode whose frequency is a good part of the cut-off
+    carries a boundary layer at the cut (a cusp of the crown shape, which a
+    rolling wheel feels at every cut; docs/solid.md). Directions whose strain
+    energy is below this fraction of the largest are left out. They join the
+    modal block after the fixed-interface modes (``sizes[0]`` counts both;
+    ``correction_count`` them).
 
     ``interface`` chooses the boundary basis applied before the (costly)
     projection: None keeps every boundary dof (plain Craig-Bampton); a pair
@@ -191,10 +203,15 @@ def craig_bampton(
     keep = vals > 0
     vals, vecs = vals[keep], vecs[:, keep]
     vecs = vecs / np.sqrt(np.einsum("ij,ij->j", vecs, Mii @ vecs))
-    m = vals.size
+    m_fixed = vals.size
+    corr = np.zeros((i.size, 0))
+    if dynamic_correction_tol is not None and b.size:
+        corr = _dynamic_correction(lu, Kii, Mii, M[i][:, b] @ B, phic, vecs, dynamic_correction_tol)
+    ritz = np.hstack([vecs, corr])  # interior-only vectors (zero on the cuts)
+    m = ritz.shape[1]
     nc = B.shape[1]
     r = m + nc
-    W = np.hstack([vecs, phic])  # interior part of T, (n_i, r)
+    W = np.hstack([ritz, phic])  # interior part of T, (n_i, r)
 
     def project(A):
         # T = [[phi_m, phi_c B], [0, B]] in the order (i, b).
@@ -227,6 +244,7 @@ def craig_bampton(
         "psi_left": psi_l,
         "psi_right": psi_r,
         "sizes": np.array([m, psi_l.shape[1], psi_r.shape[1], n]),
+        "correction_count": np.array(corr.shape[1]),
     }
     out["outputs"] = rows(comp.outputs) if comp.outputs is not None else np.zeros((0, r))
     if comp.outputs is not None:
@@ -239,7 +257,12 @@ def craig_bampton(
         Ri = sp.csr_matrix(comp.outputs)[:, i]
         full = Ri @ lu.solve(Ri.T.toarray())
         kept = Ri @ vecs
-        out["output_residual"] = _sym(np.asarray(full) - (kept / vals) @ kept.T)
+        if corr.shape[1]:
+            # the interior-only Ritz vectors' static share, K-projected
+            kept = Ri @ ritz
+            out["output_residual"] = _sym(np.asarray(full) - kept @ np.linalg.solve(_sym(ritz.T @ (Kii @ ritz)), kept.T))
+        else:
+            out["output_residual"] = _sym(np.asarray(full) - (kept / vals) @ kept.T)
     for name in FAMILY_NAMES:
         D = comp.family_mass.get(name)
         if D is None:
@@ -253,6 +276,26 @@ def craig_bampton(
     if progress:
         progress(1.0, "span reduction")
     return out
+
+
+def _dynamic_correction(lu, Kii, Mii, Mib_B, phic, modes, tol: float) -> np.ndarray:
+    """First-order dynamic correction vectors of the constraint modes (n_i, k), M-orthonormal and M-orthogonal to ``modes``.
+
+    ``K_ii^-1 (M_ii Phi_c + M_ib B)`` with the kept fixed-interface modes
+    removed (their share is in the basis already); of the remainders (each
+    scaled to unit M-norm) the directions whose strain energy exceeds
+    ``tol`` times the largest are kept (eigenvectors of their K-Gram matrix,
+    largest first).
+    """
+    D = lu.solve(np.asarray(Mii @ phic + Mib_B))
+    D = D - modes @ (modes.T @ (Mii @ D))
+    D = D / np.sqrt(np.einsum("ij,ij->j", D, Mii @ D))
+    w, V = np.linalg.eigh(_sym(D.T @ (Kii @ D)))
+    keep = np.flatnonzero(w > tol * w.max())[::-1]
+    D = D @ V[:, keep]
+    for _ in range(2):  # M-orthogonal to the kept modes (twice, for round-off)
+        D = D - modes @ (modes.T @ (Mii @ D))
+    return _m_orthonormal(D, Mii)
 
 
 def _fixed_interface_modes(Kii, Mii, lu, cutoff_hz: float):
@@ -547,6 +590,8 @@ def truncate_modes(piece: dict, cutoff_hz: float) -> dict:
     a convergence study in the cut-off needs one reduction.
     """
     m, nl, nr, nfull = (int(v) for v in piece["sizes"])
+    if int(piece.get("correction_count", 0)):
+        raise ValueError("truncate_modes needs a plain Craig-Bampton piece (no dynamic correction vectors)")
     keep_m = np.flatnonzero(piece["fixed_interface_hz"] <= cutoff_hz)
     idx = np.concatenate([keep_m, np.arange(m, m + nl + nr)])
     out = dict(piece)
