@@ -51,10 +51,15 @@ def test_track_modal_solid_through_the_cli(tmp_path, capsys, cache_dir):
     lon_s = [m["frequency_hz"] for m in solid["modes"] if m["family"] == "longitudinal"][0]
     lon_b = [m["frequency_hz"] for m in beam["modes"] if m["family"] == "longitudinal"][0]
     assert lon_s < 1.01 * lon_b
-    # The reduced pieces are cached: a second run reads them (3 distinct pieces).
+    # The reduced pieces are cached: a second run reads them (3 distinct pieces),
+    # and the chain's modes too (one eigensolution for this cut-off).
     assert len(list(cache_dir.glob("solid-track-cb/*.npz"))) == 3
+    assert len(list(cache_dir.glob("solid-chain-modes/*.npz"))) == 1
     again = run_study(parse_study(spec)).summary
     assert [m["frequency_hz"] for m in again["modes"]] == [m["frequency_hz"] for m in solid["modes"]]
+    # another cut-off is another eigensolution
+    run_study(parse_study({**spec, "fmax_hz": 1500.0}))
+    assert len(list(cache_dir.glob("solid-chain-modes/*.npz"))) == 2
 
 
 def test_rig_hammer_solid_has_the_beam_summary_keys():

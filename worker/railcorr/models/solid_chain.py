@@ -495,6 +495,11 @@ class SolidChainModel:
     #: or None where the pieces do not carry it.
     output_residuals: list | None = None
 
+    #: A dict naming everything the chain depends on (the preset's model
+    #: spec and its reduction constants), or None: with it the chain modes
+    #: are cached on disk (:func:`railcorr.cache.cached_arrays`).
+    cache_key: dict | None = None
+
     def output_operator(self, x_m, direction: str, where: str = "head_top") -> sp.csr_matrix:
         """Rows (len(x), P) on the stacked piece outputs (P = sum of the pieces' output rows); ``where`` as in :meth:`displacement_operator`.
 
@@ -526,7 +531,19 @@ class SolidChainModel:
 
         if progress:
             progress(0.0, "eigen")
-        freq, vecs, fr, rigid = cms.chain_modes(self.chain, fmax_hz)
+        if self.cache_key is not None:
+            # the dense eigensolution is most of a cached run's time on a
+            # large chain: keep it on disk with the reduced pieces
+            from ..cache import cached_arrays
+
+            def solve():
+                f, v, e, r = cms.chain_modes(self.chain, fmax_hz)
+                return {"frequency_hz": f, "shapes": v, "fractions": e, "rigid_count": np.array(r)}
+
+            got = cached_arrays("solid-chain-modes", dict(self.cache_key, fmax_hz=float(fmax_hz), modes_format=1), solve)
+            freq, vecs, fr, rigid = got["frequency_hz"], got["shapes"], got["fractions"], int(got["rigid_count"])
+        else:
+            freq, vecs, fr, rigid = cms.chain_modes(self.chain, fmax_hz)
         big = np.argmax(np.abs(vecs), axis=0) if vecs.size else np.zeros(0, int)
         if vecs.size:
             vecs = vecs * np.sign(vecs[big, np.arange(vecs.shape[1])])

@@ -279,6 +279,8 @@ def build_solid_track(spec: TrackModel, progress: Callable[[float, str], None] |
         fine_zone_m=lay["fine_zone_m"],
         origin_x_m=lay["origin_m"],
     )
+    model.cache_key = dict(_key(spec, "chain", 0.0, float(length), 0.0), span_count=int(spec.span_count),
+                           station_spacing_used_m=round(dx, 12))
     # crown residual flexibility of each piece's truncated fixed-interface modes
     model.output_residuals = [p["output_residual"] for p in pieces] if all("output_residual" in p for p in pieces) else None
     report(1.0, "chain")
