@@ -244,7 +244,8 @@ def build_solid_track(spec: TrackModel, progress: Callable[[float, str], None] |
         xs.append(bounds[j] + pc["stations_from_start_m"])
     chain = cms.assemble_chain(pieces)
     report(0.95, "chain")
-    m_span = int(span["sizes"][0])
+    corr_span = int(span.get("correction_count", 0))
+    m_span = int(span["sizes"][0]) - corr_span
     info = dict(
         preset="paper-track",
         fidelity="solid",
@@ -260,6 +261,7 @@ def build_solid_track(spec: TrackModel, progress: Callable[[float, str], None] |
             section_node_count=int(len(get_section().nodes_yz_m)) if section is not None else None,
             span_full_dof_count=int(span["sizes"][3]),
             span_fixed_interface_modes=m_span,
+            span_dynamic_correction_vectors=corr_span,
             fixed_interface_hz=spec.solid_fixed_interface_hz,
             interface_modes=int(psi.shape[1]),
             reduced_dof_count=int(chain.K.shape[0]),
