@@ -340,7 +340,9 @@ def test_queue_live_progress_cancel_and_retry(page, service, helpers):
         "(id) => { const r = document.querySelector(`tr[data-run-id='${id}']`);"
         " return r && r.dataset.status === 'running' && parseInt(r.querySelector('.pct').textContent) > 0; }",
         arg=run_id,
-        timeout=60_000,
+        # the worker starts the run and reports its first progress: seconds on
+        # an idle machine, over a minute when other heavy jobs share the 2 cores
+        timeout=150_000,
     )
     assert row.locator(".phase").inner_text() != ""
     helpers.shot(page, "queue-live", full_page=False)
