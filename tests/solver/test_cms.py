@@ -131,8 +131,8 @@ def _crown_z_rows(pieces):
     return np.concatenate(out)
 
 
-def test_residual_flexibility_completes_the_static_crown_flexibility(pieces, full_interface_high):
-    """Reduced K + the pieces' output residuals = the unreduced static flexibility, whatever the cut-off."""
+def _unreduced_static_flexibility(pieces):
+    """Static flexibility (m/N) of every stacked piece output of the unreduced chain (its diagonal)."""
     import scipy.sparse as sp
     import scipy.sparse.linalg as spla
 
@@ -142,15 +142,25 @@ def test_residual_flexibility_completes_the_static_crown_flexibility(pieces, ful
         coo = sp.coo_matrix(comp.outputs)
         rows.append(sp.csr_matrix((coo.data, (coo.row, idx[coo.col])), shape=(coo.shape[0], K.shape[0])))
     R = sp.vstack(rows).tocsc()
-    exact = np.asarray(R.T.multiply(spla.splu(sp.csc_matrix(K)).solve(R.T.toarray())).sum(axis=0)).ravel()
+    return np.asarray(R.T.multiply(spla.splu(sp.csc_matrix(K)).solve(R.T.toarray())).sum(axis=0)).ravel()
+
+
+def _reduced_static_flexibility(reduced):
+    """Static flexibility (m/N) of every chain output: the reduced K's share and the pieces' residuals."""
+    chain = cms.assemble_chain(reduced)
+    o = chain.outputs
+    kept = np.einsum("ij,ji->i", o, np.linalg.solve(chain.K, o.T))
+    return kept, np.concatenate([np.diag(p["output_residual"]) for p in reduced])
+
+
+def test_residual_flexibility_completes_the_static_crown_flexibility(pieces, full_interface_high):
+    """Reduced K + the pieces' output residuals = the unreduced static flexibility, whatever the cut-off."""
+    exact = _unreduced_static_flexibility(pieces)
     z = _crown_z_rows(pieces)  # the crown's vertical output rows
     errors = {}
     for factor in (1.5, 4.5):
         reduced = [cms.truncate_modes(p, factor * BAND_HZ) for p in full_interface_high]
-        chain = cms.assemble_chain(reduced)
-        o = chain.outputs
-        kept = np.einsum("ij,ji->i", o, np.linalg.solve(chain.K, o.T))
-        residual = np.concatenate([np.diag(p["output_residual"]) for p in reduced])
+        kept, residual = _reduced_static_flexibility(reduced)
         errors[factor] = (np.max(np.abs(kept[z] - exact[z]) / exact[z]),
                           np.max(np.abs(kept[z] + residual[z] - exact[z]) / exact[z]))
     # Without the residual the static crown flexibility misses the truncated
@@ -162,43 +172,29 @@ def test_residual_flexibility_completes_the_static_crown_flexibility(pieces, ful
         assert without > 1e3 * with_residual, errors
 
 
-def _static_crown_z(reduced, station_rows):
-    """Static vertical crown flexibility (m/N) of a reduced chain at the chain's crown output rows."""
-    chain = cms.assemble_chain(reduced)
-    o = chain.outputs
-    kept = np.einsum("ij,ji->i", o, np.linalg.solve(chain.K, o.T))
-    residual = np.concatenate([np.diag(p["output_residual"]) for p in reduced])
-    return (kept + residual)[station_rows]
-
-
 def test_cut_static_shapes_remove_the_dip_at_the_cuts(pieces):
     """A wheel load standing on or beside a CMS cut finds the unreduced solid's static flexibility."""
-    import scipy.sparse as sp
-    import scipy.sparse.linalg as spla
+    import dataclasses
 
     from railcorr.models.solid_track import CUT_LOAD_ZONE_M, near_cut_crown_loads
 
-    K, _, _, index = cms.assemble_full(pieces)
-    rows = []
-    for comp, idx in zip(pieces, index):
-        coo = sp.coo_matrix(comp.outputs)
-        rows.append(sp.csr_matrix((coo.data, (coo.row, idx[coo.col])), shape=(coo.shape[0], K.shape[0])))
-    R = sp.vstack(rows).tocsc()
-    exact = np.asarray(R.T.multiply(spla.splu(sp.csc_matrix(K)).solve(R.T.toarray())).sum(axis=0)).ravel()
+    exact = _unreduced_static_flexibility(pieces)
     # crown z rows of the stations within 40 mm of either cut (the cut
     # station appears twice in the stacked outputs: once per piece)
     xs = np.concatenate([np.unique(c_.dof_x_m[~np.isnan(c_.dof_x_m)]) for c_ in pieces])
     near = np.flatnonzero(np.min(np.abs(xs[:, None] - np.array(BOUNDS_M[1:3])[None, :]), axis=1) <= 0.04 + 1e-9)
     z = _crown_z_rows(pieces)[near]
-    mid = pieces[1]
-    mid.cut_loads = near_cut_crown_loads(mid, np.unique(mid.dof_x_m[~np.isnan(mid.dof_x_m)]), CUT_LOAD_ZONE_M)
+    # a copy with the loads: the module's pieces stay as the other tests expect them
+    mid = dataclasses.replace(pieces[1], cut_loads=near_cut_crown_loads(
+        pieces[1], np.unique(pieces[1].dof_x_m[~np.isnan(pieces[1].dof_x_m)]), CUT_LOAD_ZONE_M))
     errors = {}
     for with_loads in (False, True):
         inner = cms.craig_bampton(mid, CUTOFF_HZ, interface=cms.characteristic_modes(40, cut_loads=with_loads), slab_m=SLAB_M)
         psi = inner["psi_right"]
         reduced = [cms.craig_bampton(pieces[0], CUTOFF_HZ, interface=(None, psi)), inner,
                    cms.craig_bampton(pieces[2], CUTOFF_HZ, interface=(psi, None))]
-        got = _static_crown_z(reduced, z)
+        kept, residual = _reduced_static_flexibility(reduced)
+        got = (kept + residual)[z]
         # Ritz: a reduced basis is stiffer, so flexibilities are lower bounds.
         assert np.all(got <= exact[z] * (1 + 1e-9))
         errors[with_loads] = np.max((exact[z] - got) / exact[z])

@@ -203,7 +203,6 @@ def craig_bampton(
     keep = vals > 0
     vals, vecs = vals[keep], vecs[:, keep]
     vecs = vecs / np.sqrt(np.einsum("ij,ij->j", vecs, Mii @ vecs))
-    m_fixed = vals.size
     corr = np.zeros((i.size, 0))
     if dynamic_correction_tol is not None and b.size:
         corr = _dynamic_correction(lu, Kii, Mii, M[i][:, b] @ B, phic, vecs, dynamic_correction_tol)
@@ -256,13 +255,11 @@ def craig_bampton(
         # MacNeal residual flexibility. Zero rows at boundary outputs.
         Ri = sp.csr_matrix(comp.outputs)[:, i]
         full = Ri @ lu.solve(Ri.T.toarray())
-        kept = Ri @ vecs
-        if corr.shape[1]:
-            # the interior-only Ritz vectors' static share, K-projected
-            kept = Ri @ ritz
-            out["output_residual"] = _sym(np.asarray(full) - kept @ np.linalg.solve(_sym(ritz.T @ (Kii @ ritz)), kept.T))
-        else:
-            out["output_residual"] = _sym(np.asarray(full) - (kept / vals) @ kept.T)
+        kept = Ri @ ritz
+        # the interior-only vectors' static share, K-projected (diagonal,
+        # Lambda, when they are the fixed-interface modes alone)
+        gram = np.diag(vals) if corr.shape[1] == 0 else _sym(ritz.T @ (Kii @ ritz))
+        out["output_residual"] = _sym(np.asarray(full) - kept @ np.linalg.solve(gram, kept.T))
     for name in FAMILY_NAMES:
         D = comp.family_mass.get(name)
         if D is None:
@@ -290,12 +287,26 @@ def _dynamic_correction(lu, Kii, Mii, Mib_B, phic, modes, tol: float) -> np.ndar
     D = lu.solve(np.asarray(Mii @ phic + Mib_B))
     D = D - modes @ (modes.T @ (Mii @ D))
     D = D / np.sqrt(np.einsum("ij,ij->j", D, Mii @ D))
-    w, V = np.linalg.eigh(_sym(D.T @ (Kii @ D)))
-    keep = np.flatnonzero(w > tol * w.max())[::-1]
-    D = D @ V[:, keep]
-    for _ in range(2):  # M-orthogonal to the kept modes (twice, for round-off)
-        D = D - modes @ (modes.T @ (Mii @ D))
-    return _m_orthonormal(D, Mii)
+    return _strong_directions(D, Kii, Mii, modes, tol, relative=True)
+
+
+def _strong_directions(rest: np.ndarray, K, M, basis: np.ndarray, tol: float, relative: bool = False) -> np.ndarray:
+    """The directions of ``rest`` with large strain energy, M-orthonormal and M-orthogonal to ``basis``.
+
+    The eigenvectors of the K-Gram matrix ``rest^T K rest`` whose eigenvalue
+    exceeds ``tol`` (times the largest with ``relative``), largest first;
+    ``basis`` is M-orthonormal. Returns (n, q), q possibly 0.
+    """
+    vals, vecs = np.linalg.eigh(_sym(rest.T @ (K @ rest)))
+    if vals.size == 0:
+        return np.zeros((rest.shape[0], 0))
+    keep = np.flatnonzero(vals > (tol * vals.max() if relative else tol))[::-1]
+    if keep.size == 0:
+        return np.zeros((rest.shape[0], 0))
+    new = rest @ vecs[:, keep]
+    for _ in range(2):  # M-orthogonal to the basis (twice, for round-off)
+        new = new - basis @ (basis.T @ (M @ new))
+    return _m_orthonormal(new, M)
 
 
 def _fixed_interface_modes(Kii, Mii, lu, cutoff_hz: float):
@@ -425,14 +436,7 @@ def static_shapes(kc: np.ndarray, mc: np.ndarray, psi: np.ndarray, loads: np.nda
     shapes = shapes / np.sqrt(np.einsum("ij,ij->j", shapes, kc @ shapes))
     kp = kc @ psi
     rest = shapes - psi @ np.linalg.solve(_sym(psi.T @ kp), kp.T @ shapes)
-    vals, vecs = np.linalg.eigh(_sym(rest.T @ kc @ rest))
-    keep = np.flatnonzero(vals > rank_tol)[::-1]
-    if keep.size == 0:
-        return np.zeros((psi.shape[0], 0))
-    new = rest @ vecs[:, keep]
-    for _ in range(2):  # M-orthogonal to psi (twice, for round-off)
-        new = new - psi @ (psi.T @ (mc @ new))
-    return _m_orthonormal(new, mc)
+    return _strong_directions(rest, kc, mc, psi, rank_tol)
 
 
 def interface_modes(left_piece: dict | None, right_piece: dict | None, count: int) -> np.ndarray:
